@@ -1,0 +1,64 @@
+"""Time primary visibility: 1920x1080 rays against a 100k-triangle mesh, spheres and a plane.
+
+Usage: ``python scripts/bench_trace.py [--runs N]``. Prints the median wall time of
+``trace`` with a prepared ``Tracer`` (BVH built once) and of ``trace`` on the object list
+(BVH build included), after one warm-up call that also compiles the kernels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import trimesh
+
+from phonglab.camera import PerspectiveCamera, generate_rays
+from phonglab.geometry import Mesh, Plane, Sphere, Tracer, Transform, trace
+
+
+def bench_scene() -> list:
+    """A 100 000-triangle torus, three spheres and an infinite floor."""
+    torus = trimesh.creation.torus(1.0, 0.35, major_sections=250, minor_sections=200)
+    mesh = Mesh(torus.vertices, torus.faces, material_id=0,
+                transform=Transform(rotate=(60.0, 0.0, 0.0)))
+    return [
+        mesh,
+        Sphere((-2.2, 0.0, 0.0), 0.7, material_id=1),
+        Sphere((2.2, 0.0, 0.0), 0.7, material_id=2),
+        Sphere((0.0, 1.6, -1.5), 0.5, material_id=3),
+        Plane((0.0, -1.0, 0.0), (0.0, 1.0, 0.0), material_id=4),
+    ]
+
+
+def median_time(function, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=7)
+    args = parser.parse_args()
+    objects = bench_scene()
+    camera = PerspectiveCamera((0.0, 1.5, 6.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 45.0)
+    origins, directions = generate_rays(camera, 1920, 1080, 1)
+    tracer = Tracer(objects)
+    gbuffer = tracer.trace(origins, directions)  # warm-up: compiles / loads the kernels
+    print(f"triangles: {tracer.triangle_count}, rays: {gbuffer.mask.size}, "
+          f"hit fraction: {gbuffer.mask.mean():.3f}")
+    prepared = median_time(lambda: tracer.trace(origins, directions), args.runs)
+    rays_time = median_time(lambda: generate_rays(camera, 1920, 1080, 1), args.runs)
+    build = median_time(lambda: trace(objects, origins, directions), args.runs)
+    print(f"generate_rays 1920x1080:        {rays_time * 1e3:8.1f} ms (median of {args.runs})")
+    print(f"Tracer.trace (BVH prebuilt):    {prepared * 1e3:8.1f} ms (median of {args.runs})")
+    print(f"trace(objects) incl. BVH build: {build * 1e3:8.1f} ms (median of {args.runs})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,253 @@
+"""Perspective and orthographic cameras and the primary rays through their pixels.
+
+Camera space follows OpenGL eye space: the camera sits at the origin, looks down
+``-z``, ``+y`` is up in the picture and ``+x`` is to the right. ``world_from_camera``
+maps camera-space points to world space.
+
+Image conventions: row 0 is the **top** of the picture, column 0 the left edge, pixels
+are square and the aspect ratio is ``width / height``.
+
+Rays are returned in **float64** so that hit points and normals computed downstream
+are as accurate as the intersection routines allow (the triangle tracer narrows them
+to float32 itself).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "PerspectiveCamera",
+    "OrthographicCamera",
+    "Camera",
+    "generate_rays",
+    "subpixel_offsets",
+]
+
+
+def _vector3(name: str, value) -> tuple[float, float, float]:
+    """Return ``value`` as a tuple of three finite floats or raise ``ValueError``."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}") from None
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
+    return (float(array[0]), float(array[1]), float(array[2]))
+
+
+def _finite_scalar(name: str, value) -> float:
+    """Return ``value`` as a finite float or raise ``ValueError``."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return number
+
+
+class _CameraFrame:
+    """Shared frame construction for cameras defined by position, look_at and up."""
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float]
+
+    def _validate_frame(self) -> None:
+        position = _vector3("position", self.position)
+        look_at = _vector3("look_at", self.look_at)
+        up = _vector3("up", self.up)
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "look_at", look_at)
+        object.__setattr__(self, "up", up)
+        forward = np.subtract(look_at, position)
+        if not np.any(forward):
+            raise ValueError(f"look_at must differ from position, got look_at={look_at!r}")
+        up_length = np.linalg.norm(up)
+        if up_length == 0.0:
+            raise ValueError(f"up must be a non-zero vector, got {up!r}")
+        sine = np.linalg.norm(np.cross(forward / np.linalg.norm(forward), np.divide(up, up_length)))
+        if sine < 1e-9:
+            raise ValueError(
+                f"up must not be parallel to the view direction "
+                f"{tuple(float(c) for c in forward)!r}, got {up!r}"
+            )
+
+    @property
+    def view_direction(self) -> np.ndarray:
+        """Unit world-space direction the camera looks along, shape (3,)."""
+        forward = np.subtract(self.look_at, self.position)
+        return forward / np.linalg.norm(forward)
+
+    @property
+    def world_from_camera(self) -> np.ndarray:
+        """Rigid 4x4 matrix taking camera-space points (OpenGL eye space) to world space.
+
+        Columns are the world-space right (``+x``), true up (``+y``), backward (``+z``,
+        opposite to :attr:`view_direction`) axes and the camera position.
+        """
+        forward = self.view_direction
+        right = np.cross(forward, self.up)
+        right /= np.linalg.norm(right)
+        true_up = np.cross(right, forward)
+        matrix = np.eye(4)
+        matrix[:3, 0] = right
+        matrix[:3, 1] = true_up
+        matrix[:3, 2] = -forward
+        matrix[:3, 3] = self.position
+        return matrix
+
+
+@dataclass(frozen=True)
+class PerspectiveCamera(_CameraFrame):
+    """A pinhole camera.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Eye point in world units.
+    look_at : array_like, shape (3,)
+        World point imaged at the centre of the picture; must differ from ``position``.
+    up : array_like, shape (3,)
+        World direction that appears upwards; must not be parallel to the view direction.
+    fov : float
+        Full **vertical** field of view in degrees, ``0 < fov < 180``.
+    """
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov: float = 45.0
+
+    def __post_init__(self) -> None:
+        self._validate_frame()
+        fov = _finite_scalar("fov", self.fov)
+        if not 0.0 < fov < 180.0:
+            raise ValueError(f"fov must lie strictly between 0 and 180 degrees, got {self.fov!r}")
+        object.__setattr__(self, "fov", fov)
+
+
+@dataclass(frozen=True)
+class OrthographicCamera(_CameraFrame):
+    """A parallel-projection camera.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        Centre of the view rectangle in world units; rays start on this plane.
+    look_at : array_like, shape (3,)
+        Any world point along the view direction; must differ from ``position``.
+    up : array_like, shape (3,)
+        World direction that appears upwards; must not be parallel to the view direction.
+    height : float
+        Height of the view rectangle in world units, ``> 0``; its width is
+        ``height * width / height_px``.
+    """
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    height: float = 2.0
+
+    def __post_init__(self) -> None:
+        self._validate_frame()
+        height = _finite_scalar("height", self.height)
+        if not height > 0.0:
+            raise ValueError(f"height must be positive, got {self.height!r}")
+        object.__setattr__(self, "height", height)
+
+
+Camera = PerspectiveCamera | OrthographicCamera
+
+
+def _positive_int(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def subpixel_offsets(samples: int) -> np.ndarray:
+    """Stratified sub-pixel sample positions: the cell centres of a ``samples`` grid.
+
+    Parameters
+    ----------
+    samples : int
+        Grid resolution ``n`` per axis; ``n * n`` positions are returned.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n * n, 2), float64
+        ``(dx, dy)`` offsets in pixel units from the pixel's top-left corner, each in
+        ``(0, 1)``; ``dx`` grows to the right, ``dy`` downwards. Sample ``s`` sits in
+        grid row ``s // n`` and column ``s % n``; ``n = 1`` gives the pixel centre
+        ``(0.5, 0.5)``.
+    """
+    n = _positive_int("samples", samples)
+    centres = (np.arange(n, dtype=np.float64) + 0.5) / n
+    dy, dx = np.meshgrid(centres, centres, indexing="ij")
+    return np.stack([dx.ravel(), dy.ravel()], axis=-1)
+
+
+def _screen_coordinates(width: int, height: int, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sample positions on the image plane in units of half the picture height.
+
+    Returns ``(x, y)``, each of shape (H, W, S): ``x`` in ``[-aspect, aspect]`` growing
+    to the right, ``y`` in ``[-1, 1]`` growing upwards (row 0 is the top).
+    """
+    offsets = subpixel_offsets(samples)
+    columns = np.arange(width, dtype=np.float64)[None, :, None] + offsets[None, None, :, 0]
+    rows = np.arange(height, dtype=np.float64)[:, None, None] + offsets[None, None, :, 1]
+    x = (2.0 * columns - width) / height
+    y = (height - 2.0 * rows) / height
+    shape = (height, width, offsets.shape[0])
+    return np.broadcast_to(x, shape), np.broadcast_to(y, shape)
+
+
+def generate_rays(
+    camera: Camera, width: int, height: int, samples: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
+    """Primary rays through stratified sub-pixel positions of every pixel.
+
+    Parameters
+    ----------
+    camera : PerspectiveCamera or OrthographicCamera
+        The camera.
+    width, height : int
+        Picture size in pixels; aspect ratio is ``width / height``.
+    samples : int, optional
+        ``n`` for ``n * n`` stratified samples per pixel at the cell centres of an
+        ``n x n`` grid inside the pixel (see :func:`subpixel_offsets`); ``1`` gives one
+        ray through each pixel centre.
+
+    Returns
+    -------
+    origins : numpy.ndarray, shape (height, width, n * n, 3), float64
+        World-space ray origins in world units (all equal to the camera position for a
+        perspective camera; on the view rectangle for an orthographic one).
+    directions : numpy.ndarray, shape (height, width, n * n, 3), float64
+        Unit world-space ray directions.
+    """
+    width = _positive_int("width", width)
+    height = _positive_int("height", height)
+    x, y = _screen_coordinates(width, height, samples)
+    frame = camera.world_from_camera
+    right, true_up, backward = frame[:3, 0], frame[:3, 1], frame[:3, 2]
+    position = frame[:3, 3]
+    x = x[..., None]
+    y = y[..., None]
+    if isinstance(camera, PerspectiveCamera):
+        tan_half = math.tan(math.radians(camera.fov) / 2.0)
+        directions = tan_half * (x * right + y * true_up) - backward
+        directions /= np.linalg.norm(directions, axis=-1, keepdims=True)
+        origins = np.broadcast_to(position, directions.shape).copy()
+    elif isinstance(camera, OrthographicCamera):
+        half = camera.height / 2.0
+        origins = position + half * (x * right + y * true_up)
+        directions = np.broadcast_to(-backward, origins.shape).copy()
+    else:
+        raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got {camera!r}")
+    return origins, directions
