@@ -1,0 +1,385 @@
+"""OpenEXR output and input of scene-linear images.
+
+:func:`write_exr` writes exactly what it is given: unclamped linear RGB as the
+separate channels ``R``, ``G``, ``B`` (float32, or half on request), optional
+extra layers (per-term AOVs, normals, depth, masks), the ``chromaticities``
+attribute, a ``colourSpace`` string attribute and any provenance strings. The
+file is written to a temporary name and renamed into place, so a failure never
+leaves a partial file. :func:`read_exr` reads such files (and ordinary RGB EXRs)
+back.
+
+Layers
+------
+``layers`` maps a layer name to ``(array, channel_names)``:
+
+- ``array`` has shape (H, W, k) (or (H, W) for one channel), the image size.
+- ``channel_names`` is a sequence of k names; the EXR channels are
+  ``"<layer>.<name>"``, e.g. ``{"N": (normals, ("X", "Y", "Z"))}`` gives
+  ``N.X``, ``N.Y``, ``N.Z``.
+- ``channel_names`` ``None`` means a single channel named after the layer
+  itself, e.g. ``{"Z": (depth, None)}`` gives the channel ``Z``.
+
+Floating arrays are stored as float32 (or half with ``half=True``); integer
+arrays (material ids, masks) are stored as 32-bit unsigned ``UINT`` channels.
+:func:`read_exr` returns layers in the same form, so its output can be passed
+back to :func:`write_exr`.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import OpenEXR
+from numpy.typing import ArrayLike, NDArray
+
+from ._atomic import atomic_output
+
+__all__ = [
+    "COMPRESSIONS",
+    "REC709_D65_CHROMATICITIES",
+    "read_exr",
+    "write_exr",
+]
+
+#: CIE xy of the Rec. 709 primaries and D65 white, in the order of the EXR
+#: ``chromaticities`` attribute: red x, y, green x, y, blue x, y, white x, y.
+REC709_D65_CHROMATICITIES: tuple[float, ...] = (
+    0.6400, 0.3300,
+    0.3000, 0.6000,
+    0.1500, 0.0600,
+    0.3127, 0.3290,
+)
+
+#: Compression names accepted by :func:`write_exr` and their OpenEXR constants.
+COMPRESSIONS: dict[str, OpenEXR.Compression] = {
+    "none": OpenEXR.NO_COMPRESSION,
+    "rle": OpenEXR.RLE_COMPRESSION,
+    "zips": OpenEXR.ZIPS_COMPRESSION,
+    "zip": OpenEXR.ZIP_COMPRESSION,
+    "piz": OpenEXR.PIZ_COMPRESSION,
+    "pxr24": OpenEXR.PXR24_COMPRESSION,
+    "b44": OpenEXR.B44_COMPRESSION,
+    "b44a": OpenEXR.B44A_COMPRESSION,
+    "dwaa": OpenEXR.DWAA_COMPRESSION,
+    "dwab": OpenEXR.DWAB_COMPRESSION,
+}
+
+#: Largest finite half-float magnitude.
+HALF_MAX = float(np.finfo(np.float16).max)
+
+_RGB = ("R", "G", "B")
+#: Header attributes that write_exr sets itself; provenance may not override them.
+_RESERVED_ATTRIBUTES = frozenset(
+    {
+        "channels", "compression", "dataWindow", "displayWindow", "lineOrder",
+        "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "type",
+        "tiles", "name", "version", "chunkCount", "chromaticities", "colourSpace",
+    }
+)
+#: Channel names sorted first, in this order, when a layer is read back.
+_CHANNEL_ORDER = ("R", "G", "B", "A", "X", "Y", "Z")
+
+Layers = Mapping[str, tuple[ArrayLike, Sequence[str] | None]]
+
+
+def _compression(name: str) -> OpenEXR.Compression:
+    """Return the OpenEXR constant for a compression ``name`` (case-insensitive)."""
+    try:
+        return COMPRESSIONS[name.lower()]
+    except (KeyError, AttributeError):
+        valid = ", ".join(COMPRESSIONS)
+        raise ValueError(
+            f"unknown EXR compression {name!r}; choose one of: {valid}"
+        ) from None
+
+
+def _chromaticities(values: Sequence[float]) -> tuple[float, ...]:
+    """Validate eight finite CIE xy coordinates (R, G, B, white)."""
+    xy = tuple(float(v) for v in values)
+    if len(xy) != 8 or not all(np.isfinite(xy)):
+        raise ValueError(
+            "chromaticities must be 8 finite numbers "
+            f"(red x y, green x y, blue x y, white x y), got {values!r}"
+        )
+    return xy
+
+
+def _provenance(attributes: Mapping[str, str] | None) -> dict[str, str]:
+    """Validate provenance attributes: str keys and values, no reserved names."""
+    if not attributes:
+        return {}
+    checked = {}
+    for key, value in attributes.items():
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise TypeError(
+                f"EXR attribute {key!r}: keys and values must be str, "
+                f"got {type(key).__name__} -> {type(value).__name__}"
+            )
+        if not key or key in _RESERVED_ATTRIBUTES:
+            raise ValueError(f"EXR attribute name {key!r} is reserved or empty")
+        checked[key] = value
+    return checked
+
+
+def _check_rgb(rgb: ArrayLike) -> NDArray[np.float32]:
+    """Return ``rgb`` as float32 (H, W, 3), rejecting NaN and infinity."""
+    array = np.asarray(rgb)
+    if array.ndim != 3 or array.shape[-1] != 3 or 0 in array.shape:
+        raise ValueError(f"rgb must have shape (H, W, 3), got {array.shape}")
+    if not np.issubdtype(array.dtype, np.floating):
+        raise TypeError(f"rgb must be a float array, got dtype {array.dtype}")
+    bad = ~np.isfinite(array)
+    if bad.any():
+        count = int(np.count_nonzero(bad.any(axis=-1)))
+        raise ValueError(f"rgb has {count} pixels with NaN or infinite values")
+    return np.ascontiguousarray(array, dtype=np.float32)
+
+
+def _layer_channels(
+    name: str, array: ArrayLike, channel_names: Sequence[str] | None, size: tuple[int, int]
+) -> dict[str, NDArray]:
+    """Split one layer into ``{exr_channel_name: (H, W) array}``."""
+    if not isinstance(name, str) or not name or name.startswith(".") or name.endswith("."):
+        raise ValueError(
+            f"layer name {name!r} must be a non-empty str not starting or ending with '.'"
+        )
+    data = np.asarray(array)
+    if data.ndim == 2:
+        data = data[..., np.newaxis]
+    if data.ndim != 3 or data.shape[:2] != size:
+        raise ValueError(
+            f"layer {name!r} must have shape {size} or {size + ('k',)}, got {data.shape}"
+        )
+    if channel_names is None:
+        if data.shape[-1] != 1:
+            raise ValueError(
+                f"layer {name!r} has {data.shape[-1]} channels: give their names"
+            )
+        full_names = [name]
+    else:
+        names = list(channel_names)
+        if len(names) != data.shape[-1]:
+            raise ValueError(
+                f"layer {name!r} has {data.shape[-1]} channels but {len(names)} names"
+            )
+        for channel in names:
+            if not isinstance(channel, str) or not channel or "." in channel:
+                raise ValueError(
+                    f"layer {name!r}: channel name {channel!r} must be a non-empty str without '.'"
+                )
+        full_names = [f"{name}.{channel}" for channel in names]
+    if np.issubdtype(data.dtype, np.floating):
+        if np.isnan(data).any():
+            raise ValueError(f"layer {name!r} contains NaN")
+        data = data.astype(np.float32)
+    elif np.issubdtype(data.dtype, np.integer) or data.dtype == np.bool_:
+        if data.dtype != np.bool_ and (data < 0).any():
+            raise ValueError(f"layer {name!r}: integer channels must be >= 0 (stored as UINT)")
+        data = data.astype(np.uint32)
+    else:
+        raise TypeError(f"layer {name!r} has unsupported dtype {data.dtype}")
+    return {full: np.ascontiguousarray(data[..., i]) for i, full in enumerate(full_names)}
+
+
+def _to_half(channels: dict[str, NDArray]) -> tuple[dict[str, NDArray], int]:
+    """Convert float32 channels to float16, clamping finite magnitudes above 65504.
+
+    Returns the converted channels and how many values were clamped. Infinite
+    values (allowed in layers, e.g. background depth) stay infinite.
+    """
+    converted = {}
+    clamped = 0
+    for name, data in channels.items():
+        if data.dtype != np.float32:
+            converted[name] = data
+            continue
+        over = np.isfinite(data) & (np.abs(data) > HALF_MAX)
+        clamped += int(np.count_nonzero(over))
+        data = np.where(over, np.copysign(HALF_MAX, data), data)
+        converted[name] = data.astype(np.float16)
+    return converted, clamped
+
+
+def write_exr(
+    path: str | os.PathLike[str],
+    rgb: ArrayLike,
+    *,
+    half: bool = False,
+    compression: str = "zip",
+    chromaticities: Sequence[float] = REC709_D65_CHROMATICITIES,
+    colour_space: str = "lin_rec709",
+    attributes: Mapping[str, str] | None = None,
+    layers: Layers | None = None,
+) -> Path:
+    """Write scene-linear RGB (and optional layers) to a single-part scanline EXR.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file; written atomically (temporary name, then rename).
+    rgb : array_like, shape (H, W, 3)
+        Scene-linear RGB, unclamped, any float dtype; stored as the separate
+        channels ``R``, ``G``, ``B``. Row 0 is the top of the image.
+    half : bool, optional
+        Store floating channels as 16-bit half instead of 32-bit float. Finite
+        magnitudes above 65504 (the largest half) are clamped to ±65504 and a
+        :class:`RuntimeWarning` reports how many values were clamped.
+    compression : str, optional
+        One of :data:`COMPRESSIONS` (``"none"``, ``"rle"``, ``"zips"``,
+        ``"zip"``, ``"piz"``, ``"pxr24"``, ``"b44"``, ``"b44a"``, ``"dwaa"``,
+        ``"dwab"``). Default ``"zip"`` (lossless). ``pxr24``, ``b44*`` and
+        ``dwa*`` are lossy.
+    chromaticities : sequence of 8 float, optional
+        CIE xy of the red, green, blue primaries and the white point of the
+        RGB values. Default Rec. 709 primaries with D65 white.
+    colour_space : str, optional
+        Name of the RGB space, stored in the ``colourSpace`` string attribute.
+        Default ``"lin_rec709"``.
+    attributes : mapping of str to str, optional
+        Provenance (scene file, version, command line...), stored as string
+        attributes. Names used by the EXR format itself are rejected.
+    layers : mapping, optional
+        Extra channels: ``{layer: (array, channel_names)}``, see the module
+        docstring. Example: ``{"diffuse": (d, ("R", "G", "B")),
+        "N": (n, ("X", "Y", "Z")), "Z": (depth, None)}`` gives the channels
+        ``diffuse.R``, ``diffuse.G``, ``diffuse.B``, ``N.X``, ``N.Y``,
+        ``N.Z`` and ``Z``. Float layers may hold ±inf but not NaN.
+
+    Returns
+    -------
+    pathlib.Path
+        The written path.
+
+    Raises
+    ------
+    ValueError
+        If ``rgb`` is not (H, W, 3) or holds NaN/inf, the compression is
+        unknown, the chromaticities are not 8 numbers, an attribute name is
+        reserved, or a layer is malformed or collides with another channel.
+    TypeError
+        If ``rgb`` is not floating point or an attribute is not a str.
+    """
+    pixels = _check_rgb(rgb)
+    header = {
+        "compression": _compression(compression),
+        "type": OpenEXR.scanlineimage,
+        "chromaticities": _chromaticities(chromaticities),
+        "colourSpace": str(colour_space),
+        **_provenance(attributes),
+    }
+    channels = {name: np.ascontiguousarray(pixels[..., i]) for i, name in enumerate(_RGB)}
+    for layer, (array, channel_names) in (layers or {}).items():
+        for full, data in _layer_channels(layer, array, channel_names, pixels.shape[:2]).items():
+            if full in channels:
+                raise ValueError(f"layer {layer!r}: channel {full!r} already exists")
+            channels[full] = data
+    if half:
+        channels, clamped = _to_half(channels)
+        if clamped:
+            warnings.warn(
+                f"{clamped} value{'s' if clamped != 1 else ''} outside the half-float "
+                f"range clamped to ±{HALF_MAX:g} in {os.fspath(path)}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+    exr = OpenEXR.File(header, channels)
+    with atomic_output(path) as tmp:
+        exr.write(str(tmp))
+    return Path(path)
+
+
+def _split_channel(name: str) -> tuple[str, str | None]:
+    """Split ``"layer.channel"`` at its last dot; a bare name is its own layer."""
+    layer, dot, channel = name.rpartition(".")
+    if not dot:
+        return name, None
+    return layer, channel
+
+
+def _channel_sort_key(channel: str) -> tuple[int, str]:
+    """Order R, G, B, A, X, Y, Z first, then the rest alphabetically."""
+    if channel in _CHANNEL_ORDER:
+        return _CHANNEL_ORDER.index(channel), ""
+    return len(_CHANNEL_ORDER), channel
+
+
+def _group_layers(
+    source: str, pixels: Mapping[str, NDArray]
+) -> dict[str, tuple[NDArray, tuple[str, ...] | None]]:
+    """Group non-RGB channels into ``{layer: ((H, W, k) array, names or None)}``."""
+    grouped: dict[str, dict[str | None, NDArray]] = {}
+    for name, data in pixels.items():
+        if name in _RGB:
+            continue
+        layer, channel = _split_channel(name)
+        grouped.setdefault(layer, {})[channel] = data
+    layers = {}
+    for layer, members in grouped.items():
+        if None in members:
+            if len(members) > 1:
+                raise ValueError(
+                    f"{source}: channel {layer!r} is both a bare channel and a layer"
+                )
+            layers[layer] = (members[None][..., np.newaxis], None)
+            continue
+        names = tuple(sorted(members, key=_channel_sort_key))
+        layers[layer] = (np.stack([members[c] for c in names], axis=-1), names)
+    return layers
+
+
+def read_exr(
+    path: str | os.PathLike[str],
+) -> tuple[NDArray[np.float32], dict, dict[str, tuple[NDArray, tuple[str, ...] | None]]]:
+    """Read an EXR written by :func:`write_exr` (or any EXR with R, G, B channels).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The EXR file.
+
+    Returns
+    -------
+    rgb : numpy.ndarray, shape (H, W, 3), float32
+        The ``R``, ``G``, ``B`` channels of the first part (half promoted to float32).
+    header : dict
+        The first part's header attributes as OpenEXR returns them
+        (``chromaticities`` a tuple of 8 floats, ``colourSpace`` and provenance
+        strings, ``compression`` an :class:`OpenEXR.Compression`, ...).
+    layers : dict
+        The other channels, ``{layer: (array (H, W, k), channel_names)}``, as
+        accepted by :func:`write_exr`; ``channel_names`` is ``None`` for a bare
+        channel (such as ``Z``), whose array has k = 1. Channel order within a
+        layer is R, G, B, A, X, Y, Z, then alphabetical. Dtypes are as stored
+        (float16, float32 or uint32).
+
+    Raises
+    ------
+    ValueError
+        If the file is missing, is not an OpenEXR file, cannot be decoded or
+        lacks any of the R, G, B channels, or holds a bare channel and a layer
+        of the same name. The one-line message names the file.
+    """
+    source = os.fspath(path)
+    if not os.path.isfile(source):
+        raise ValueError(f"{source}: no such EXR file")
+    if not OpenEXR.isOpenExrFile(source):
+        raise ValueError(f"{source}: not an OpenEXR file")
+    try:
+        exr = OpenEXR.File(source, separate_channels=True)
+        header = dict(exr.header())
+        pixels = {name: channel.pixels for name, channel in exr.channels().items()}
+    except Exception as error:  # OpenEXR raises bare RuntimeError/Exception on corrupt data
+        detail = " ".join(str(error).split())
+        raise ValueError(f"{source}: cannot read EXR ({detail})") from error
+    missing = [c for c in _RGB if c not in pixels]
+    if missing:
+        raise ValueError(
+            f"{source}: EXR has no {', '.join(missing)} channel"
+            f"{'s' if len(missing) > 1 else ''} (channels: {', '.join(sorted(pixels)) or 'none'})"
+        )
+    rgb = np.stack([pixels[c] for c in _RGB], axis=-1).astype(np.float32)
+    return rgb, header, _group_layers(source, pixels)
