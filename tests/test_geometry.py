@@ -45,6 +45,7 @@ class TestSphere:
         np.testing.assert_array_equal(hit.P, (0.0, 0.0, 1.0))
         np.testing.assert_array_equal(hit.N, (0.0, 0.0, 1.0))
         np.testing.assert_array_equal(hit.Ng, (0.0, 0.0, 1.0))
+        np.testing.assert_array_equal(hit.V, (0.0, 0.0, 1.0))
         assert hit.mask[()] and hit.front_facing[()]
         assert hit.material_id[()] == 3 and hit.back_material_id[()] == -1
         assert hit.object_id[()] == 0
@@ -384,7 +385,8 @@ class TestNearestHit:
         directions /= np.linalg.norm(directions, axis=-1, keepdims=True)
         hit = trace([Sphere((0.0, 0.0, 0.0), 1.0), Box((0.0, 0.0, -3.0), (1.0, 1.0, 1.0))], origins, directions)
         assert hit.shape == (2, 3, 4)
-        for name in ("P", "N", "Ng"):
+        np.testing.assert_allclose(hit.V, -directions, atol=1e-15)
+        for name in ("P", "N", "Ng", "V"):
             assert getattr(hit, name).shape == (2, 3, 4, 3)
         for name in ("t", "material_id", "back_material_id", "object_id", "front_facing", "mask"):
             assert getattr(hit, name).shape == (2, 3, 4)

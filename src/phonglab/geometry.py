@@ -170,10 +170,6 @@ class Transform:
         """
         return self.object_from_world[:3, :3].T
 
-    @property
-    def is_identity(self) -> bool:
-        return self == Transform()
-
 
 # --------------------------------------------------------------------------------------
 # Objects
@@ -466,6 +462,9 @@ class GBuffer:
         Unit world-space outward shading normal (0 where missed).
     Ng : numpy.ndarray, (..., 3) float64
         Unit world-space outward geometric normal (0 where missed).
+    V : numpy.ndarray, (..., 3) float64
+        Unit world-space direction from the hit point towards the ray origin (the eye),
+        ``-direction / |direction|``; set for missed rays too.
     t : numpy.ndarray, (...,) float64
         Distance along the ray in units of the direction's length (``inf`` where
         missed); world units for unit directions.
@@ -482,6 +481,7 @@ class GBuffer:
     P: np.ndarray
     N: np.ndarray
     Ng: np.ndarray
+    V: np.ndarray
     t: np.ndarray
     material_id: np.ndarray
     back_material_id: np.ndarray
@@ -870,6 +870,7 @@ class Tracer:
             P=P.reshape(shape + (3,)),
             N=N.reshape(shape + (3,)),
             Ng=Ng.reshape(shape + (3,)),
+            V=_normalised(-d).reshape(shape + (3,)),
             t=t.reshape(shape),
             material_id=material_id.reshape(shape),
             back_material_id=back_material_id.reshape(shape),
