@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ._fastmath import like, power, select
 from ._validate import as_direction, as_triple
 from .lights import GL_SPOT_EXPONENT_MAX, AmbientLight, DirectionalLight, PointLight, SpotLight
 from .materials import GL_SHININESS_MAX, Material
@@ -128,60 +129,94 @@ def rgb_weights(
     )
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH)
-def _light_factors(px, py, pz, nx, ny, nz, vx, vy, vz, light, sigma, blinn):
-    """The geometric factors of one light at one sample: (att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ, ok).
+_BLOCK = 128
+"""Samples per block. The kernel copies a block into per-component arrays so the loop over samples for one
+light has no branches and vectorises."""
 
-    ``ok`` is False where the attenuation denominator k_c + k_l‖p−l‖ + k_q‖p−l‖² is not positive.
+
+@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
+def _light_factors(px, py, pz, nx, ny, nz, vx, vy, vz, sigma,
+                   positional, lx, ly, lz, sx, sy, sz, cos_cutoff, tau, k_c, k_l, k_q, has_spot, blinn):
+    """The geometric factors of one light at one sample, as the slides write them.
+
+    Returns (att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ, denominator ≤ 0). A directional light comes with
+    ``positional`` = 0, l the unit vector towards it and (k_c, k_l, k_q) = (1, 0, 0), so one arithmetic
+    serves both; written with selects only, so that a loop over samples vectorises.
     """
-    dx, dy, dz = light[_X], light[_Y], light[_Z]
-    att = 1.0
-    spot = 1.0
-    ok = True
-    if light[_POSITIONAL] != 0.0:
-        dx, dy, dz = dx - px, dy - py, dz - pz
-        dist = np.sqrt(dx * dx + dy * dy + dz * dz)
-        denominator = light[_KC] + light[_KL] * dist + light[_KQ] * dist * dist
-        if denominator > 0.0:
-            att = 1.0 / denominator
-        else:
-            att = 0.0
-            ok = False
-        if dist > 0.0:
-            dx, dy, dz = dx / dist, dy / dist, dz / dist
-        if light[_HAS_SPOT] != 0.0:
-            # s·(p−l)/‖p−l‖ = −s·d
-            cosine = -(light[_SX] * dx + light[_SY] * dy + light[_SZ] * dz)
-            if cosine < light[_COS_CUTOFF] or dist == 0.0:
-                spot = 0.0
-            else:
-                spot = max(cosine, 0.0) ** light[_EXPONENT]
+    zero = like(px, 0)
+    one = like(px, 1)
+    # d: unit vector from p to the light; ‖p − l‖ and the attenuation 1/(k_c + k_l‖p−l‖ + k_q‖p−l‖²)
+    dx, dy, dz = lx - positional * px, ly - positional * py, lz - positional * pz
+    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+    denominator = k_c + (k_l + k_q * dist) * dist
+    att = select(denominator > zero, one / denominator, zero)
+    inv = select(dist > zero, one / dist, zero)
+    dx, dy, dz = dx * inv, dy * inv, dz * inv
+    # spot: (s·(p−l)/‖p−l‖)^τ = (−s·d)^τ inside the cone (cos ≥ cos δ), 0 outside
+    cosine = -(sx * dx + sy * dy + sz * dz)
+    inside = (cosine >= cos_cutoff) & (dist > zero)
+    spot = select(has_spot, select(inside, power(max(cosine, zero), tau), zero), one)
     scale = att * spot
+    # light behind the surface (n·d ≤ 0): no diffuse, no specular
     n_dot_d = nx * dx + ny * dy + nz * dz
-    if n_dot_d <= 0.0:
-        return scale, 0.0, 0.0, ok
-    if blinn:
-        hx, hy, hz = dx + vx, dy + vy, dz + vz
-        h_length = np.sqrt(hx * hx + hy * hy + hz * hz)
-        cosine = (nx * hx + ny * hy + nz * hz) / h_length if h_length > 0.0 else 0.0
-    else:
-        # r = 2(n·d)n − d
-        rx = 2.0 * n_dot_d * nx - dx
-        ry = 2.0 * n_dot_d * ny - dy
-        rz = 2.0 * n_dot_d * nz - dz
-        cosine = rx * vx + ry * vy + rz * vz
-    specular = max(cosine, 0.0) ** sigma
-    return scale, scale * n_dot_d, scale * specular, ok
+    lit = n_dot_d > zero
+    # Blinn: n·ĥ with h = d + v; Phong: r·v with r = 2(n·d)n − d
+    hx, hy, hz = dx + vx, dy + vy, dz + vz
+    h_length = np.sqrt(hx * hx + hy * hy + hz * hz)
+    n_dot_h = (nx * hx + ny * hy + nz * hz) * select(h_length > zero, one / h_length, zero)
+    twice = n_dot_d + n_dot_d
+    r_dot_v = (twice * nx - dx) * vx + (twice * ny - dy) * vy + (twice * nz - dz) * vz
+    specular = power(max(select(blinn, n_dot_h, r_dot_v), zero), sigma)
+    diffuse = select(lit, scale * n_dot_d, zero)
+    specular = select(lit, scale * specular, zero)
+    return scale, diffuse, specular, denominator <= zero
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH)
+@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
 def _clamp01(x):
-    return min(max(x, 0.0), 1.0)
+    return min(max(x, like(x, 0)), like(x, 1))
 
 
-@numba.njit(parallel=True, cache=True, fastmath=_FASTMATH)
+@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
+def _load_block(start, count, points, normals, material_ids, front_facing, eye, view, shininess,
+                n_front, local_viewer, two_sided, p, nrm, v, sigma, mat):
+    """Copy samples [start, start + count) into per-component rows: positions, unit (and for back faces
+    flipped) normals, the unit vector to the viewer, material row and σ. A sample that is not finite or has a
+    zero normal is shaded black and counted. Returns (bad inputs, zero normals)."""
+    bad_input = 0
+    zero_normal = 0
+    for j in range(count):
+        i = start + j
+        finite = True
+        for c in range(3):
+            finite = finite and np.isfinite(points[i, c]) and np.isfinite(normals[i, c])
+        length = np.sqrt(normals[i, 0] ** 2 + normals[i, 1] ** 2 + normals[i, 2] ** 2)
+        m = material_ids[i]
+        if two_sided and not front_facing[i]:
+            length = -length
+            m += n_front
+        usable = finite and length != 0
+        bad_input += not finite
+        zero_normal += finite and length == 0
+        for c in range(3):
+            p[c, j] = points[i, c] if usable else 0
+            nrm[c, j] = normals[i, c] / length if usable else 0  # GL_NORMALIZE
+        if local_viewer:
+            to_eye = np.sqrt((eye[0] - p[0, j]) ** 2 + (eye[1] - p[1, j]) ** 2 + (eye[2] - p[2, j]) ** 2)
+            for c in range(3):
+                v[c, j] = (eye[c] - p[c, j]) / to_eye if to_eye > 0 else 0
+        else:
+            for c in range(3):
+                v[c, j] = view[c]
+        mat[j] = m
+        sigma[j] = shininess[m]
+    return bad_input, zero_normal
+
+
+@numba.njit(parallel=True, cache=True, fastmath=_FASTMATH, error_model="numpy")
 def _shade_kernel(points, normals, material_ids, front_facing, lights, w_ambient, w_diffuse, w_specular,
                   emission, global_ambient, shininess, eye, view, flags, out, aovs):
+    """Shade (n, 3) samples into ``out`` (and the (4, n, 3) ``aovs``); returns the three problem counters."""
     n_samples = points.shape[0]
     n_lights = lights.shape[0]
     n_front = material_ids.dtype.type(w_ambient.shape[0] // 2)
@@ -191,72 +226,78 @@ def _shade_kernel(points, normals, material_ids, front_facing, lights, w_ambient
     separate = flags[_SEPARATE] != 0
     clamp = flags[_CLAMP] != 0
     write_aovs = flags[_WRITE_AOVS] != 0
-    bad_input = 0
-    zero_normal = 0
-    zero_attenuation = 0
-    for i in numba.prange(n_samples):
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
-        for c in range(3):
-            out[i, c] = 0.0
-        if not (np.isfinite(px) and np.isfinite(py) and np.isfinite(pz)
-                and np.isfinite(nx) and np.isfinite(ny) and np.isfinite(nz)):
-            bad_input += 1
-            continue
-        n_length = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if n_length == 0.0:
-            zero_normal += 1
-            continue
-        nx, ny, nz = nx / n_length, ny / n_length, nz / n_length  # GL_NORMALIZE
-        m = material_ids[i]
-        if two_sided and not front_facing[i]:
-            nx, ny, nz = -nx, -ny, -nz
-            m += n_front
-        if local_viewer:
-            vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
-            v_length = np.sqrt(vx * vx + vy * vy + vz * vz)
-            if v_length > 0.0:
-                vx, vy, vz = vx / v_length, vy / v_length, vz / v_length
-        else:
-            vx, vy, vz = view[0], view[1], view[2]
-        sigma = shininess[m]
-        a0 = global_ambient[m, 0]
-        a1 = global_ambient[m, 1]
-        a2 = global_ambient[m, 2]
-        d0 = d1 = d2 = s0 = s1 = s2 = 0.0
+    n_blocks = (n_samples + _BLOCK - 1) // _BLOCK
+    counters = np.zeros((n_blocks, 3), dtype=np.int64)
+    dtype = out.dtype
+    for b in numba.prange(n_blocks):
+        start = b * _BLOCK
+        count = min(_BLOCK, n_samples - start)
+        p = np.empty((3, _BLOCK), dtype)
+        nrm = np.empty((3, _BLOCK), dtype)
+        v = np.empty((3, _BLOCK), dtype)
+        sigma = np.empty(_BLOCK, dtype)
+        mat = np.empty(_BLOCK, np.int32)
+        g_a = np.empty(_BLOCK, dtype)
+        g_d = np.empty(_BLOCK, dtype)
+        g_s = np.empty(_BLOCK, dtype)
+        ambient = np.zeros((3, _BLOCK), dtype)
+        diffuse = np.zeros((3, _BLOCK), dtype)
+        specular = np.zeros((3, _BLOCK), dtype)
+        bad_input, zero_normal = _load_block(start, count, points, normals, material_ids, front_facing,
+                                             eye, view, shininess, n_front, local_viewer, two_sided,
+                                             p, nrm, v, sigma, mat)
+        uniform = True
+        for j in range(count):
+            uniform = uniform and mat[j] == mat[0]
+        zero_attenuation = 0
         for k in range(n_lights):
-            g_a, g_d, g_s, ok = _light_factors(px, py, pz, nx, ny, nz, vx, vy, vz, lights[k], sigma, blinn)
-            if not ok:
-                zero_attenuation += 1
-            a0 += g_a * w_ambient[m, k, 0]
-            a1 += g_a * w_ambient[m, k, 1]
-            a2 += g_a * w_ambient[m, k, 2]
-            d0 += g_d * w_diffuse[m, k, 0]
-            d1 += g_d * w_diffuse[m, k, 1]
-            d2 += g_d * w_diffuse[m, k, 2]
-            s0 += g_s * w_specular[m, k, 0]
-            s1 += g_s * w_specular[m, k, 1]
-            s2 += g_s * w_specular[m, k, 2]
-        e0, e1, e2 = emission[m, 0], emission[m, 1], emission[m, 2]
-        p0, p1, p2 = e0 + a0 + d0, e1 + a1 + d1, e2 + a2 + d2
-        if clamp and separate:
-            out[i, 0] = _clamp01(_clamp01(p0) + _clamp01(s0))
-            out[i, 1] = _clamp01(_clamp01(p1) + _clamp01(s1))
-            out[i, 2] = _clamp01(_clamp01(p2) + _clamp01(s2))
-        elif clamp:
-            out[i, 0] = _clamp01(p0 + s0)
-            out[i, 1] = _clamp01(p1 + s1)
-            out[i, 2] = _clamp01(p2 + s2)
-        else:
-            out[i, 0] = p0 + s0
-            out[i, 1] = p1 + s1
-            out[i, 2] = p2 + s2
-        if write_aovs:
-            aovs[0, i, 0], aovs[0, i, 1], aovs[0, i, 2] = e0, e1, e2
-            aovs[1, i, 0], aovs[1, i, 1], aovs[1, i, 2] = a0, a1, a2
-            aovs[2, i, 0], aovs[2, i, 1], aovs[2, i, 2] = d0, d1, d2
-            aovs[3, i, 0], aovs[3, i, 1], aovs[3, i, 2] = s0, s1, s2
-    return bad_input, zero_normal, zero_attenuation
+            light = lights[k]
+            positional, lx, ly, lz = light[_POSITIONAL], light[_X], light[_Y], light[_Z]
+            sx, sy, sz, cos_cutoff, tau = light[_SX], light[_SY], light[_SZ], light[_COS_CUTOFF], light[_EXPONENT]
+            k_c, k_l, k_q = light[_KC], light[_KL], light[_KQ]
+            has_spot = light[_HAS_SPOT] != 0
+            for j in range(count):
+                g_a[j], g_d[j], g_s[j], bad = _light_factors(
+                    p[0, j], p[1, j], p[2, j], nrm[0, j], nrm[1, j], nrm[2, j], v[0, j], v[1, j], v[2, j],
+                    sigma[j], positional, lx, ly, lz, sx, sy, sz, cos_cutoff, tau, k_c, k_l, k_q,
+                    has_spot, blinn)
+                zero_attenuation += bad
+            if uniform:
+                m = mat[0]
+                for c in range(3):
+                    wa, wd, ws = w_ambient[m, k, c], w_diffuse[m, k, c], w_specular[m, k, c]
+                    for j in range(count):
+                        ambient[c, j] += g_a[j] * wa
+                        diffuse[c, j] += g_d[j] * wd
+                        specular[c, j] += g_s[j] * ws
+            else:
+                for c in range(3):
+                    for j in range(count):
+                        ambient[c, j] += g_a[j] * w_ambient[mat[j], k, c]
+                        diffuse[c, j] += g_d[j] * w_diffuse[mat[j], k, c]
+                        specular[c, j] += g_s[j] * w_specular[mat[j], k, c]
+        for j in range(count):
+            i = start + j
+            m = mat[j]
+            for c in range(3):
+                e = emission[m, c]
+                a = ambient[c, j] + global_ambient[m, c]
+                primary = e + a + diffuse[c, j]
+                if clamp and separate:
+                    out[i, c] = _clamp01(_clamp01(primary) + _clamp01(specular[c, j]))
+                elif clamp:
+                    out[i, c] = _clamp01(primary + specular[c, j])
+                else:
+                    out[i, c] = primary + specular[c, j]
+                if write_aovs:
+                    aovs[0, i, c] = e
+                    aovs[1, i, c] = a
+                    aovs[2, i, c] = diffuse[c, j]
+                    aovs[3, i, c] = specular[c, j]
+        counters[b, _BAD_INPUT] = bad_input
+        counters[b, _ZERO_NORMAL] = zero_normal
+        counters[b, _ZERO_ATTENUATION] = zero_attenuation
+    return counters.sum(axis=0)
 
 
 def _as_samples(array: object, name: str) -> np.ndarray:

@@ -1,0 +1,115 @@
+"""Branch-free, vectorisable x^y for the shading kernel (numba has no vector libm here).
+
+``power(x, y)`` for x ≥ 0, y ≥ 0, with 0^0 = 1. In float32 it is 2^(y·log2 x) with log2 and 2^f from short
+polynomials on the IEEE-754 fields, so the loops that call it vectorise; its relative error is within a
+few float32 ulps of ``x ** y`` (measured in tests/test_fastmath.py). In float64 it is ``x ** y``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.extending import intrinsic, overload
+from numba.np import numpy_support
+
+__all__ = ["power", "select", "like"]
+
+_LN2 = 0.6931471805599453
+_TWO_OVER_LN2 = 2.8853900817779268
+_SQRT2 = 1.4142135623730951
+
+
+@intrinsic
+def _bits_of(typingctx, x):
+    """The int32 bit pattern of a float32."""
+    if x != types.float32:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.int32))
+
+    return types.int32(types.float32), codegen
+
+
+@intrinsic
+def _float_of(typingctx, bits):
+    """The float32 whose bit pattern is the int32 ``bits``."""
+    if bits != types.int32:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], context.get_value_type(types.float32))
+
+    return types.float32(types.int32), codegen
+
+
+@intrinsic
+def select(typingctx, condition, if_true, if_false):
+    """``if_true if condition else if_false`` as one LLVM ``select``: both values are computed, there is
+    no branch, so loops using it vectorise."""
+    if condition != types.boolean or if_true != if_false:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.select(args[0], args[1], args[2])
+
+    return if_true(types.boolean, if_true, if_false), codegen
+
+
+@numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")
+def _power_float32(x, y):
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    bits = _bits_of(x)
+    # x = m·2^e with m in [1, 2)
+    e = np.float32(((bits >> np.int32(23)) & np.int32(0xFF)) - np.int32(127))
+    m = _float_of(np.int32((bits & np.int32(0x007FFFFF)) | np.int32(0x3F800000)))
+    high = m > np.float32(_SQRT2)
+    m = select(high, m * np.float32(0.5), m)
+    e = select(high, e + one, e)
+    # log2 m = 2/ln 2 · atanh(t), t = (m − 1)/(m + 1), |t| ≤ 0.172
+    t = (m - one) / (m + one)
+    t2 = t * t
+    series = ((((t2 * np.float32(1 / 11) + np.float32(1 / 9)) * t2 + np.float32(1 / 7)) * t2
+               + np.float32(1 / 5)) * t2 + np.float32(1 / 3)) * t2 + one
+    z = y * (e + np.float32(_TWO_OVER_LN2) * t * series)
+    z = max(z, np.float32(-126.0))
+    # 2^z = 2^k · e^(f ln 2), k = round(z), |f| ≤ 1/2
+    k = np.floor(z + np.float32(0.5))
+    f = (z - k) * np.float32(_LN2)
+    p = ((((((f * np.float32(1 / 5040) + np.float32(1 / 720)) * f + np.float32(1 / 120)) * f
+             + np.float32(1 / 24)) * f + np.float32(1 / 6)) * f + np.float32(0.5)) * f + one) * f + one
+    result = p * _float_of(np.int32((np.int32(k) + np.int32(127)) << np.int32(23)))
+    result = select((x >= np.float32(1.1754944e-38)) & (z > np.float32(-126.0)), result, zero)
+    return select(y > zero, result, one)
+
+
+def like(x, value):
+    """``value`` as a number of ``x``'s type (numba promotes float32 mixed with a literal to float64)."""
+    return type(x)(value)
+
+
+@overload(like, inline="always")
+def _like_overload(x, value):
+    scalar = numpy_support.as_dtype(x).type
+    return lambda x, value: scalar(value)
+
+
+def power(x, y):
+    """x^y for x ≥ 0, y ≥ 0 with 0^0 = 1 (usable from numba code)."""
+    if y == 0:
+        return 1.0
+    return x**y if x > 0 else 0.0
+
+
+@overload(power, inline="always", fastmath={"nsz", "arcp", "contract"})
+def _power_overload(x, y):
+    if x == types.float32 and y == types.float32:
+        return lambda x, y: _power_float32(x, y)
+
+    def exact(x, y):
+        zero = like(x, 0)
+        return select(y == zero, zero + 1, select(x > zero, x**y, zero))
+
+    return exact
