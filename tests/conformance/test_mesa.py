@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import os
 
 import numpy as np
 import pytest
@@ -415,7 +416,9 @@ def test_mesa_departure_zero_to_the_zero_two_sided():
     """0^0 is 1 (GL 2.1 §2.1.1), so shininess 0 gives a specular factor 1 wherever n·VP > 0, even where n·h ≤ 0.
 
     With two-sided lighting and a non-zero back shininess, Mesa evaluates the front's (n·h)^0 with its
-    generic power (LIT), which llvmpipe computes as 0 for a base of 0 (n·h clamped from below).
+    generic power (LIT).  llvmpipe's compiled vertex shaders compute that power as exp2(0 · log2 0) and
+    return 0 for a base of 0 (n·h clamped from below); Mesa's vertex-shader interpreter
+    (``DRAW_USE_LLVM=0``) returns 1, as the specification does.
     """
     towards = gl21._unit(np.array([1.0, 0.0, 0.05]))
     normal = np.array([[0.6, 0.0, -0.8]])
@@ -427,7 +430,10 @@ def test_mesa_departure_zero_to_the_zero_two_sided():
     assert n_dot_vp[0] > 0.5 and n_dot_h[0] == 0.0  # n·h itself is negative, clamped to 0
     kwargs = dict(global_ambient=(0, 0, 0), clamp=False, two_sided=True)
     np.testing.assert_allclose(gl21.shade(point, normal, [light], front, back, **kwargs), [[1.0, 1.0, 1.0]])
-    np.testing.assert_array_equal(mesa.mesa_shade(point, normal, [light], front, back, **kwargs), [[0.0, 0.0, 0.0]])
+    jit = os.environ.get("DRAW_USE_LLVM", "1").strip().lower() not in ("0", "n", "no", "f", "false")
+    expected_mesa = 0.0 if jit else 1.0
+    np.testing.assert_array_equal(mesa.mesa_shade(point, normal, [light], front, back, **kwargs),
+                                  [[expected_mesa] * 3])
     # With both shininesses 0 Mesa takes its shortcut instead and agrees with the specification.
     np.testing.assert_allclose(mesa.mesa_shade(point, normal, [light], front, front, **kwargs), [[1.0, 1.0, 1.0]])
     np.testing.assert_allclose(phonglab_shade(point, normal, [light], front, back, **kwargs), [[1.0, 1.0, 1.0]])
