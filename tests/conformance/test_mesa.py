@@ -261,6 +261,68 @@ def test_mesa_matches_gl21_equations(index):
     assert worst <= RTOL, f"max relative difference {worst:.3g} > {RTOL:g} at {where}"
 
 
+def signed(group, rng):
+    """The group with negative light and material colours mixed in (GL accepts any sign)."""
+    group = dict(group)
+    group["lights"] = [
+        {**light, **{key: t32(np.array(light[key]) * rng.choice([-1.0, 1.0], 3))
+                     for key in ("ambient", "diffuse", "specular")}}
+        for light in group["lights"]
+    ]
+    for key in ("material", "back_material"):
+        group[key] = dict(group[key], emission=t32(rng.uniform(-0.5, 0.5, 3)),
+                          specular=t32(rng.uniform(-1.0, 1.5, 3)))
+    return group
+
+
+def absolute(group):
+    """The group with every colour replaced by its absolute value: the scale of float32 cancellation."""
+    group = dict(group)
+    group["lights"] = [
+        {**light, **{key: tuple(abs(v) for v in light[key]) for key in ("ambient", "diffuse", "specular")}}
+        for light in group["lights"]
+    ]
+    for key in ("material", "back_material"):
+        group[key] = {k: (tuple(abs(c) for c in v) if k != "shininess" else v) for k, v in group[key].items()}
+    group["global_ambient"] = tuple(abs(v) for v in group["global_ambient"])
+    return group
+
+
+@pytest.mark.parametrize("separate_specular", [False, True], ids=["single", "separate"])
+@pytest.mark.parametrize("clamp", [False, True], ids=["no_clamp", "clamp"])
+def test_phonglab_matches_mesa_with_signed_colours(separate_specular, clamp):
+    """Negative intensities and reflectances: sums cancel, and the clamps see values below 0.
+
+    The tolerance is relative to the same scene with all colours made positive, the magnitude that
+    float32 rounding in Mesa scales with.
+    """
+    rng = np.random.default_rng(99 + 2 * separate_specular + clamp)
+    worst, where, compared, negative = 0.0, None, 0, 0
+    for layout in range(2):
+        kinds = [LIGHT_KINDS[j] for j in rng.integers(len(LIGHT_KINDS), size=3 + 4 * layout)]
+        for _ in range(15):
+            group = signed(random_group(rng, kinds), rng)
+            combo = dict(local_viewer=bool(rng.random() < 0.5), two_sided=bool(rng.random() < 0.5),
+                         separate_specular=separate_specular, clamp=clamp)
+            kwargs = group_kwargs(group, combo)
+            args = (group["points"], group["normals"], group["lights"], group["material"], group["back_material"])
+            m = mesa.mesa_shade(*args, **kwargs)
+            mine = phonglab_shade(*args, **kwargs)
+            a = absolute(group)
+            scale = gl21.shade(a["points"], a["normals"], a["lights"], a["material"], a["back_material"],
+                               **dict(group_kwargs(a, combo), clamp=False))
+            err = (np.abs(mine - m) / np.maximum(1.0, scale)).max(axis=-1)
+            err[near_discontinuity(group, combo["local_viewer"])] = 0.0
+            compared += len(err)
+            unclamped = gl21.shade(*args, **dict(kwargs, clamp=False))
+            negative += int((unclamped < 0.0).any(axis=-1).sum())
+            j = int(np.argmax(err))
+            if err[j] > worst:
+                worst, where = float(err[j]), describe(group, combo, j, mine[j], m[j])
+    assert negative > 0.1 * compared  # the clamp (or its absence) meets values below 0
+    assert worst <= RTOL, f"max relative difference {worst:.3g} > {RTOL:g} at {where}"
+
+
 def test_scenes_exercise_every_feature():
     """The random scenes are not trivially easy: clamping bites, lights face away, spots cut, every kind appears."""
     counts, kinds_seen = set(), set()
