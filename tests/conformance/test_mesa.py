@@ -4,6 +4,13 @@ Three opinions take part: phonglab, Mesa (``mesa.py``, the peer under test here)
 transcription of the OpenGL 2.1 equations (``gl21.py``), which checks the harness and shows where
 Mesa departs from the specification.
 
+For each of the 16 combinations of local viewer × two-sided × separate specular × clamp, 5,200
+random samples: points in front of the eye, random normals (half of them facing away from any given
+light, half of the samples drawn back-facing), random materials (shininess in (0, 128]), and 1 to 8
+lights mixing directional (w = 0, with and without a spot cone), point and spot lights (w = 1, 2 or
+0.5; exponent in [0, 128], cut-off in (0, 90] or 180; random attenuation), colours up to 2.  Also
+phonglab's float32 path, and signed colours.
+
 The random scenes avoid, by construction, the few inputs where Mesa is known to depart from the
 specification (each has its own test at the end of this module):
 
@@ -81,11 +88,13 @@ def phonglab_shade(points, normals, lights, material, back_material=None, *, glo
         global_ambient=tuple(global_ambient), local_viewer=local_viewer, two_sided=two_sided,
         separate_specular=separate_specular, clamp="final" if clamp else "none",
     )
-    points = np.asarray(points, dtype=np.float64)
+    points = np.asarray(points)
+    points = points if points.dtype == np.float32 else points.astype(np.float64)
+    normals = np.asarray(normals, dtype=points.dtype)
     # Mesa's samples are front-facing unless drawn back-facing; phonglab's default would guess from n·v.
     n = points.shape[0]
     front_facing = np.ones(n, bool) if back_facing is None else ~np.broadcast_to(np.asarray(back_facing, bool), (n,))
-    return shade(points, np.asarray(normals, dtype=np.float64), phonglab_lights(lights), phonglab_material(material),
+    return shade(points, normals, phonglab_lights(lights), phonglab_material(material),
                  model, eye=(0.0, 0.0, 0.0), view_direction=(0.0, 0.0, 1.0),
                  back_material=None if back_material is None else phonglab_material(back_material),
                  front_facing=front_facing)
@@ -246,6 +255,21 @@ def test_phonglab_matches_mesa(index):
     combo, worst, where, compared, skipped = compare_scene(index, phonglab_rgb, ("phonglab", "Mesa"))
     assert compared >= 5000
     assert skipped <= 0.01 * (compared + skipped)
+    assert worst <= RTOL, f"max relative difference {worst:.3g} > {RTOL:g} at {where}"
+
+
+@pytest.mark.parametrize("index", [0, 7, 9, 15], ids=[combo_id(COMBOS[i]) for i in (0, 7, 9, 15)])
+def test_phonglab_float32_matches_mesa(index):
+    """phonglab's float32 path (float32 points and normals) on the same scenes, same tolerance."""
+    def phonglab_rgb(group, combo):
+        rgb = phonglab_shade(group["points"].astype(np.float32), group["normals"].astype(np.float32),
+                             group["lights"], group["material"], group["back_material"],
+                             **group_kwargs(group, combo))
+        assert rgb.dtype == np.float32
+        return rgb
+
+    combo, worst, where, compared, skipped = compare_scene(index, phonglab_rgb, ("phonglab float32", "Mesa"))
+    assert compared >= 5000
     assert worst <= RTOL, f"max relative difference {worst:.3g} > {RTOL:g} at {where}"
 
 
