@@ -1,0 +1,163 @@
+"""Scene → picture: primary rays, G-buffer, shade(), supersampling.
+
+The picture is the average of a pixel's n×n samples as the light model returns them: unclamped radiance for
+``clamp = "none"`` (HDR), and for ``clamp = "final"`` each sample clamped to [0, 1] *before* averaging, as a GL
+framebuffer with multisampling would. Background samples take ``render.background`` (clamped too when the
+model clamps). No shadows: the slide and GL models have none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import generate_rays
+from .geometry import GBuffer, Tracer
+from .scene import Scene
+from .shading import AOV_NAMES, shade
+
+__all__ = ["RenderResult", "render", "AOV_LAYERS"]
+
+AOV_LAYERS = AOV_NAMES + ("N", "P", "Z", "clipped")
+"""Layers of ``render(..., aovs=True)``: the four terms, normal, position, depth and the clip fraction."""
+
+_TILE_ROWS = 32
+
+
+@dataclass
+class RenderResult:
+    """A rendered picture.
+
+    Attributes
+    ----------
+    rgb
+        (H, W, 3) float32 scene-linear radiance in the working space (1.0 = the slides' unit).
+    aovs
+        With ``aovs=True``: ``emission``, ``ambient``, ``diffuse``, ``specular`` (H, W, 3) sample averages of
+        the unclamped terms (0 on background samples); ``N`` (H, W, 3) mean unit world normal of the hit
+        samples; ``P`` (H, W, 3) mean world position; ``Z`` (H, W) mean distance along the view axis, world
+        units (inf where nothing is hit); ``clipped`` (H, W) fraction of the pixel's samples whose unclamped
+        colour exceeds 1 in any channel.
+    samples
+        With ``keep_samples=True``: (H, W, S, 3) float32 unclamped per-sample radiance (for the supersampling
+        comparison).
+    """
+
+    rgb: np.ndarray
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)
+    samples: np.ndarray | None = None
+
+
+def _material_pairs(scene: Scene, gbuffer: GBuffer):
+    """Front/back material lists for shade() and each hit's index into them (one entry per used pair)."""
+    materials = [m for _, m in scene.materials]
+    front = gbuffer.material_id[gbuffer.mask]
+    back = gbuffer.back_material_id[gbuffer.mask]
+    back = np.where(back < 0, front, back)
+    pairs, index = np.unique(np.stack([front, back], axis=-1), axis=0, return_inverse=True)
+    return [materials[f] for f, _ in pairs], [materials[b] for _, b in pairs], index.reshape(-1)
+
+
+def _shade_tile(scene: Scene, gbuffer: GBuffer, with_terms: bool):
+    """The model's radiance for the hit samples (clamped if the model clamps), and with ``with_terms`` the
+    unclamped per-term buffers; (None, None) where nothing is hit."""
+    hit = gbuffer.mask
+    if not hit.any():
+        return None, None
+    front, back, ids = _material_pairs(scene, gbuffer)
+    camera = scene.camera
+    result = shade(
+        gbuffer.P[hit].astype(np.float32),
+        gbuffer.N[hit].astype(np.float32),
+        scene.lights,
+        front,
+        scene.render.model,
+        eye=camera.position,
+        view_direction=tuple(-c for c in camera.view_direction),
+        back_material=back,
+        aovs=with_terms,
+        material_ids=ids,
+        front_facing=gbuffer.front_facing[hit],
+    )
+    return result if with_terms else (result, None)
+
+
+def render(
+    scene: Scene,
+    *,
+    aovs: bool = False,
+    keep_samples: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderResult:
+    """Render ``scene``.
+
+    Parameters
+    ----------
+    scene
+        A validated `Scene`.
+    aovs
+        Also return the AOV layers (see `RenderResult`).
+    keep_samples
+        Also return the unclamped per-sample radiance, (H, W, S, 3).
+    progress
+        Called as ``progress(rows_done, rows_total)`` after each band of rows.
+    """
+    settings = scene.render
+    width, height, n = settings.width, settings.height, settings.samples
+    origins, directions = generate_rays(scene.camera, width, height, n)
+    tracer = Tracer(scene.objects)
+    clamp = settings.model.clamp == "final"
+    background = np.asarray(settings.background, dtype=np.float32)
+    shown_background = np.clip(background, 0.0, 1.0) if clamp else background
+    rgb = np.empty((height, width, 3), np.float32)
+    layers = _empty_layers(height, width) if aovs else {}
+    kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
+    view_axis = np.asarray(scene.camera.view_direction)
+    eye = np.asarray(scene.camera.position)
+    for top in range(0, height, _TILE_ROWS):
+        rows = slice(top, min(top + _TILE_ROWS, height))
+        gbuffer = tracer.trace(origins[rows], directions[rows])
+        radiance, terms = _shade_tile(scene, gbuffer, aovs or keep_samples)
+        samples = np.empty(gbuffer.shape + (3,), np.float32)
+        samples[...] = shown_background
+        if radiance is not None:
+            samples[gbuffer.mask] = radiance
+        rgb[rows] = samples.mean(axis=2)
+        if terms is not None:
+            unclamped = np.empty_like(samples)
+            unclamped[...] = background
+            unclamped[gbuffer.mask] = sum(terms.values())
+            if kept is not None:
+                kept[rows] = unclamped
+            if aovs:
+                _fill_layers(layers, rows, gbuffer, terms, unclamped, eye, view_axis)
+        if progress is not None:
+            progress(rows.stop, height)
+    return RenderResult(rgb, layers, kept)
+
+
+def _empty_layers(height: int, width: int) -> dict[str, np.ndarray]:
+    layers = {name: np.zeros((height, width, 3), np.float32) for name in AOV_NAMES + ("N", "P")}
+    layers["Z"] = np.full((height, width), np.inf, np.float32)
+    layers["clipped"] = np.zeros((height, width), np.float32)
+    return layers
+
+
+def _fill_layers(layers, rows: slice, gbuffer: GBuffer, terms, unclamped, eye, view_axis) -> None:
+    """Average one band's per-sample terms and geometry into the (H, W, …) layers."""
+    hit = gbuffer.mask
+    count = hit.sum(axis=2)
+    for name in AOV_NAMES:
+        full = np.zeros(gbuffer.shape + (3,), np.float32)
+        full[hit] = terms[name]
+        layers[name][rows] = full.mean(axis=2)
+    safe = np.maximum(count, 1)[..., None]
+    normal = (gbuffer.N * hit[..., None]).sum(axis=2)
+    length = np.linalg.norm(normal, axis=-1, keepdims=True)
+    layers["N"][rows] = np.divide(normal, length, out=np.zeros_like(normal), where=length > 0)
+    layers["P"][rows] = (gbuffer.P * hit[..., None]).sum(axis=2) / safe
+    depth = ((gbuffer.P - eye) @ view_axis) * hit
+    layers["Z"][rows] = np.where(count > 0, depth.sum(axis=2) / np.maximum(count, 1), np.inf)
+    layers["clipped"][rows] = (unclamped > 1.0).any(axis=-1).mean(axis=2)
