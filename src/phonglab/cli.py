@@ -1,0 +1,155 @@
+"""The ``phonglab`` command: argument parsing, exit codes, progress. Orchestrates; computes nothing itself.
+
+Exit codes: 0 success, 2 bad input (one line on stderr, no traceback, no output file), 1 anything else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import __version__
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Progress:
+    """A progress bar on stderr when it is a terminal; silent otherwise (a summary line is printed after)."""
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label = label
+        self.enabled = enabled and sys.stderr.isatty()
+        self.start = time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or time.perf_counter() - self.start < 0.5:
+            return
+        width = 30
+        filled = width * done // max(total, 1)
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * done // total:3d}%")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="phonglab",
+        description="Render the Phong illumination model (the course slides' or OpenGL's fixed-function) "
+        "to HDR OpenEXR and sRGB PNG.",
+    )
+    parser.add_argument("--version", action="version", version=f"phonglab {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    render = commands.add_parser(
+        "render",
+        help="render a scene file to OUTDIR/<name>.exr and OUTDIR/<name>.png",
+        description="Render a TOML scene file (default: the built-in desk-lamp scene) to OUTDIR/<name>.exr "
+        "(scene-linear, unclamped float32) and OUTDIR/<name>.png (exposure, clamp to [0, 1], sRGB encode). "
+        "Existing files are replaced only once the new ones are complete.",
+    )
+    render.add_argument("scene", nargs="?", type=Path, help="scene file (default: the built-in default scene)")
+    render.add_argument("-o", "--output", type=Path, default=Path("out"), metavar="OUTDIR",
+                        help="output folder, created if needed (default: ./out)")
+    render.add_argument("--aovs", action="store_true",
+                        help="add EXR layers ambient/diffuse/specular/emission.RGB, N.XYZ, P.XYZ, Z and clipped")
+    render.add_argument("--width", type=int, help="override render.width (pixels)")
+    render.add_argument("--height", type=int, help="override render.height (pixels)")
+    render.add_argument("--samples", type=int, help="override render.samples (n for n×n per pixel)")
+    render.add_argument("--model", choices=("slides", "opengl"), help="override render.model")
+    render.add_argument("--clamp", choices=("none", "final"), help="override render.clamp")
+    render.add_argument("--exposure", type=float, metavar="EV", help="override output.exposure (stops)")
+    render.add_argument("--bits", type=int, choices=(8, 16), help="override output.png.bits")
+    render.add_argument("--half", action="store_true", help="write a half-float EXR (output.exr.half)")
+    render.add_argument("--name", help="override output.name (base name of the files)")
+    render.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
+
+    commands.add_parser("schema", help="print the scene file format as a JSON Schema",
+                        description="Print the scene file format as a JSON Schema (draft 2020-12) for editors.")
+    return parser
+
+
+def _scene_with_overrides(args: argparse.Namespace):
+    from .scene import DEFAULT_SCENE, load_scene, scene_from_dict
+    import tomllib
+
+    path = args.scene if args.scene is not None else DEFAULT_SCENE
+    overrides = {
+        ("render", "width"): args.width, ("render", "height"): args.height, ("render", "samples"): args.samples,
+        ("render", "model"): args.model, ("render", "clamp"): args.clamp,
+        ("output", "exposure"): args.exposure, ("output", "name"): args.name,
+    }
+    nested = {("output", "png", "bits"): args.bits, ("output", "exr", "half"): True if args.half else None}
+    if all(v is None for v in (*overrides.values(), *nested.values())):
+        return load_scene(path)
+    scene = load_scene(path)  # validates the file itself first, with its own error messages
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    for (section, key), value in overrides.items():
+        if value is not None:
+            data.setdefault(section, {})[key] = value
+    for (section, table, key), value in nested.items():
+        if value is not None:
+            data.setdefault(section, {}).setdefault(table, {})[key] = value
+    if args.exposure is not None:
+        data["output"].get("png", {}).pop("exposure", None)
+    changed = scene_from_dict(data, label=f"{path.name} (with command-line options)",
+                              folder=path.resolve().parent, sha256=scene.sha256, source=path)
+    return dataclasses.replace(changed, sha256=scene.sha256)
+
+
+def _render(args: argparse.Namespace) -> int:
+    from .output import write_outputs
+    from .render import render
+
+    scene = _scene_with_overrides(args)
+    settings = scene.render
+    progress = _Progress(f"rendering {settings.width}×{settings.height}", not args.quiet)
+    start = time.perf_counter()
+    result = render(scene, aovs=args.aovs, progress=progress)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        paths = write_outputs(scene, result, args.output)
+    for warning in caught:
+        print(f"phonglab: warning: {warning.message}", file=sys.stderr)
+    if not args.quiet:
+        elapsed = time.perf_counter() - start
+        print(f"phonglab: wrote {paths[0]} and {paths[1]} ({settings.width}×{settings.height}, "
+              f"{settings.samples ** 2} samples/pixel, {elapsed:.2f} s)", file=sys.stderr)
+    return EXIT_OK
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from .scene import json_schema
+
+    print(json.dumps(json_schema(), indent=2, ensure_ascii=False))
+    return EXIT_OK
+
+
+_COMMANDS = {"render": _render, "schema": _schema}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (also used as the console script's)."""
+    args = _parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except (ValueError, TypeError) as error:
+        print(f"phonglab: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as error:
+        where = f" {error.filename}" if error.filename else ""
+        print(f"phonglab: error:{where}: {error.strerror or error}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("phonglab: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

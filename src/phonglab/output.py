@@ -1,0 +1,64 @@
+"""Write a render's files: ``<name>.exr`` (scene-linear, unclamped) and ``<name>.png`` (display-encoded).
+
+Both files carry the same provenance (phonglab version, scene SHA-256, model preset and flags). Each is
+written to a temporary file in the output folder and renamed into place, so an existing file is replaced
+whole or not at all.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .display import display_clip, quantize
+from .exr import write_exr
+from .png import write_png
+from .render import RenderResult
+from .scene import Scene
+
+__all__ = ["provenance", "write_outputs", "output_paths"]
+
+_RGB_LAYERS = {"emission": ("R", "G", "B"), "ambient": ("R", "G", "B"), "diffuse": ("R", "G", "B"),
+               "specular": ("R", "G", "B"), "N": ("X", "Y", "Z"), "P": ("X", "Y", "Z"), "Z": None,
+               "clipped": None}
+
+
+def provenance(scene: Scene) -> dict[str, str]:
+    """String attributes describing how a picture was made."""
+    settings = scene.render
+    return {
+        "phonglab_version": __version__,
+        "scene": scene.source.name if scene.source is not None else "<dict>",
+        "scene_sha256": scene.sha256,
+        "model": settings.model_name,
+        "model_flags": json.dumps(settings.model.flags, sort_keys=True),
+        "samples_per_pixel": str(settings.samples**2),
+        "working_space": settings.colour_space,
+    }
+
+
+def output_paths(scene: Scene, outdir: Path) -> tuple[Path, Path]:
+    """The EXR and PNG paths a render of ``scene`` writes in ``outdir``."""
+    return outdir / f"{scene.output.name}.exr", outdir / f"{scene.output.name}.png"
+
+
+def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tuple[Path, Path]:
+    """Write ``result`` as EXR (with the AOV layers it has) and PNG (the GL look: exposure, clamp, sRGB).
+
+    Returns the two paths. ``outdir`` is created if needed.
+    """
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    exr_path, png_path = output_paths(scene, outdir)
+    attributes = provenance(scene)
+    settings = scene.output
+    code_values = quantize(display_clip(result.rgb, settings.exposure), settings.png_bits)
+    layers = {name: (np.asarray(array), _RGB_LAYERS[name]) for name, array in result.aovs.items()}
+    write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
+              colour_space="lin_rec709", attributes=attributes, layers=layers or None)
+    png_text = dict(attributes, exposure_ev=f"{settings.exposure:g}", display="clip")
+    write_png(png_path, code_values, text=png_text)
+    return exr_path, png_path
