@@ -1,0 +1,205 @@
+"""The command line end to end: outputs read back by OpenEXR, exrheader and an independent PNG reader;
+metadata; every bad input gives one line, exit code 2, no traceback and no output."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import OpenEXR
+import png as pypng
+import pytest
+
+from phonglab.cli import main
+from phonglab.display import srgb_encode
+
+SCENE = """
+[render]
+width = 40
+height = 30
+samples = 2
+background = [0.05, 0.05, 0.05]
+
+[camera]
+position = [0, 0.5, 4]
+look_at = [0, 0, 0]
+fov = 40
+
+[materials.gold]
+preset = "gold"
+
+[materials.glow]
+emission = [3.0, 1.5, 0.2]
+
+[[lights]]
+type = "spot"
+position = [0, 3, 1]
+direction = [0, -1, -0.3]
+cutoff = 35
+exponent = 4
+diffuse = [2, 2, 2]
+specular = [2, 2, 2]
+
+[[lights]]
+type = "ambient"
+colour = [0.2, 0.2, 0.2]
+
+[[objects]]
+type = "sphere"
+radius = 0.8
+material = "gold"
+
+[[objects]]
+type = "sphere"
+center = [1.2, 0.6, 0]
+radius = 0.3
+material = "glow"
+
+[[objects]]
+type = "plane"
+point = [0, -0.8, 0]
+normal = [0, 1, 0]
+material = "gold"
+
+[output]
+name = "tiny"
+"""
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE, encoding="utf-8")
+    return path
+
+
+def read_png(path):
+    """pypng's reader (not our png.read_png): (H, W, 3) array and the text chunks."""
+    data = path.read_bytes()
+    width, height, rows, info = pypng.Reader(bytes=data).asDirect()
+    image = np.vstack([np.asarray(row) for row in rows]).reshape(height, width, 3)
+    texts, srgb = {}, False
+    for kind, data in pypng.Reader(bytes=data).chunks():
+        if kind == b"tEXt":
+            key, value = data.split(b"\0", 1)
+            texts[key.decode("latin-1")] = value.decode("latin-1")
+        srgb = srgb or kind == b"sRGB"
+    return image, info["bitdepth"], texts, srgb
+
+
+class TestRenderCommand:
+    @pytest.mark.parametrize("bits", [8, 16])
+    def test_exr_and_png(self, scene_file, tmp_path, bits):
+        out = tmp_path / "out"
+        assert main(["render", str(scene_file), "-o", str(out), "--bits", str(bits), "-q"]) == 0
+        exr = OpenEXR.File(str(out / "tiny.exr"), separate_channels=True)
+        header, channels = exr.header(), exr.channels()
+        assert sorted(channels) == ["B", "G", "R"]
+        rgb = np.stack([channels[c].pixels for c in "RGB"], axis=-1)
+        assert rgb.dtype == np.float32 and rgb.shape == (30, 40, 3)
+        assert rgb.max() > 1.0  # HDR: the emissive sphere is not clamped
+        assert header["compression"] == OpenEXR.ZIP_COMPRESSION
+        assert header["phonglab_version"] and len(header["scene_sha256"]) == 64
+        assert header["model"] == "slides"
+        assert json.loads(header["model_flags"])["clamp"] == "none"
+        image, depth, texts, srgb = read_png(out / "tiny.png")
+        assert depth == bits and srgb
+        assert texts["scene_sha256"] == header["scene_sha256"]
+        expected = srgb_encode(np.clip(rgb.astype(np.float64), 0, 1)) * (2**bits - 1)
+        assert np.abs(image - expected).max() <= 1.0
+
+    def test_exrheader_reads_it(self, scene_file, tmp_path):
+        tool = shutil.which("exrheader")
+        if tool is None:
+            pytest.skip("exrheader (Debian package openexr) is not installed")
+        assert main(["render", str(scene_file), "-o", str(tmp_path), "-q"]) == 0
+        text = subprocess.run([tool, str(tmp_path / "tiny.exr")], capture_output=True, text=True, check=True).stdout
+        assert "R, 32-bit floating-point" in text and "zip" in text
+        assert "chromaticities" in text and "0.3127 0.329" in text
+        assert "scene_sha256" in text
+
+    def test_aovs_layers(self, scene_file, tmp_path):
+        assert main(["render", str(scene_file), "-o", str(tmp_path), "--aovs", "-q"]) == 0
+        channels = OpenEXR.File(str(tmp_path / "tiny.exr"), separate_channels=True).channels()
+        names = set(channels)
+        for layer in ("ambient", "diffuse", "specular", "emission"):
+            assert {f"{layer}.R", f"{layer}.G", f"{layer}.B"} <= names
+        assert {"N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z", "Z", "clipped", "R", "G", "B"} <= names
+
+    def test_half_warns_with_count(self, tmp_path, capsys):
+        scene = SCENE.replace("emission = [3.0, 1.5, 0.2]", "emission = [100000.0, 1.5, 0.2]")
+        path = tmp_path / "hot.toml"
+        path.write_text(scene)
+        assert main(["render", str(path), "-o", str(tmp_path), "--half"]) == 0
+        err = capsys.readouterr().err
+        assert "warning" in err and "65504" in err
+        exr = OpenEXR.File(str(tmp_path / "tiny.exr"), separate_channels=True)
+        assert exr.channels()["R"].pixels.dtype == np.float16
+
+    def test_overrides(self, scene_file, tmp_path):
+        assert main(["render", str(scene_file), "-o", str(tmp_path), "--width", "20", "--height", "10",
+                     "--model", "opengl", "--name", "small", "-q"]) == 0
+        exr = OpenEXR.File(str(tmp_path / "small.exr"), separate_channels=True)
+        assert exr.channels()["R"].pixels.shape == (10, 20)
+        assert exr.header()["model"] == "opengl"
+        assert exr.channels()["R"].pixels.max() <= 1.0  # OpenGL clamps
+
+    def test_schema(self, capsys):
+        assert main(["schema"]) == 0
+        schema = json.loads(capsys.readouterr().out)
+        assert schema["title"] == "phonglab scene"
+
+    def test_help_explains_every_option(self, capsys):
+        with pytest.raises(SystemExit) as exit_info:
+            main(["render", "--help"])
+        assert exit_info.value.code == 0
+        text = capsys.readouterr().out
+        for option in ("--output", "--aovs", "--exposure", "--bits", "--half", "--samples", "--model"):
+            assert option in text
+
+
+BAD_SCENES = [
+    ("[camera\n", "TOML syntax error"),
+    (SCENE.replace("[render]\n", "[render]\ncolour = 1\n"), "render.colour: unknown key"),
+    (SCENE.replace("width = 40", "width = 0"), "render.width: must be >= 1, got 0"),
+    (SCENE.replace('material = "glow"', 'material = "lava"'), "objects[1].material: no material named 'lava'"),
+    (SCENE.replace("cutoff = 35", "cutoff = 120"), "lights[0].cutoff: must be in [0, 90] or 180, got 120"),
+    (SCENE.replace("radius = 0.8", "radius = -0.8"), "objects[0].radius"),
+    (SCENE.replace("exponent = 4", "exponent = nan"), "lights[0].exponent: must be finite, got nan"),
+    (SCENE.replace("width = 40", 'width = "forty"'), "render.width: expected an integer"),
+    (SCENE + '\n[[objects]]\ntype = "mesh"\npath = "nowhere.obj"\nmaterial = "gold"\n',
+     "objects[3].path: no such mesh file"),
+    (SCENE + '\n[[objects]]\ntype = "mesh"\npath = "junk.ply"\nmaterial = "gold"\n', "objects[3]"),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD_SCENES)
+def test_bad_scene_one_line_exit_2_no_output(tmp_path, text, message):
+    (tmp_path / "junk.ply").write_text("ply\nthis is not a mesh\n")
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "phonglab", "render", str(path), "-o", str(out)],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("phonglab: error: scene.toml: ") and message in lines[0]
+    assert "Traceback" not in result.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_existing_output_untouched_by_a_failed_render(scene_file, tmp_path):
+    assert main(["render", str(scene_file), "-o", str(tmp_path), "-q"]) == 0
+    before = {p.name: p.read_bytes() for p in tmp_path.glob("tiny.*")}
+    scene_file.write_text(SCENE.replace("cutoff = 35", "cutoff = 120"))
+    assert main(["render", str(scene_file), "-o", str(tmp_path), "-q"]) == 2
+    assert {p.name: p.read_bytes() for p in tmp_path.glob("tiny.*")} == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+def test_missing_scene_file(tmp_path, capsys):
+    assert main(["render", str(tmp_path / "absent.toml"), "-o", str(tmp_path / "out")]) == 2
+    assert "absent.toml: no such scene file" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

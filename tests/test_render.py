@@ -1,0 +1,129 @@
+"""render(): pixel values of simple scenes against the formulas worked by hand, supersampling and AOVs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from phonglab.render import render
+from phonglab.scene import scene_from_dict
+
+
+def ortho_scene(objects, lights, materials, width=64, height=64, samples=1, view_height=4.0, **render_keys):
+    return scene_from_dict({
+        "render": {"width": width, "height": height, "samples": samples, **render_keys},
+        "camera": {"type": "orthographic", "position": [0, 0, 10], "look_at": [0, 0, 0], "height": view_height},
+        "materials": materials,
+        "lights": lights,
+        "objects": objects,
+    })
+
+
+def pixel_centres(width, height, view_height):
+    """World (x, y) of each pixel centre for the orthographic camera above (row 0 at the top)."""
+    pixel = view_height / height
+    x = (np.arange(width) + 0.5 - width / 2) * pixel
+    y = (height / 2 - np.arange(height) - 0.5) * pixel
+    return np.meshgrid(x, y)
+
+
+class TestHandComputedPixels:
+    def test_sphere_lit_head_on(self):
+        # Unit sphere at the origin, directional light travelling along −z, viewer along +z (orthographic,
+        # local viewer at z = 10). Diffuse only: colour = R_d · (n·d) = R_d · n_z with n = (x, y, √(1−x²−y²)).
+        scene = ortho_scene(
+            objects=[{"type": "sphere", "material": "m"}],
+            lights=[{"type": "directional", "direction": [0, 0, -1]}],
+            materials={"m": {"ambient": [0, 0, 0], "diffuse": [0.8, 0.5, 0.2]}},
+            background=[0.1, 0.2, 0.3],
+        )
+        result = render(scene)
+        x, y = pixel_centres(64, 64, 4.0)
+        r2 = x**2 + y**2
+        inside = r2 < 0.98
+        expected = np.sqrt(np.clip(1 - r2, 0, None))[..., None] * np.array([0.8, 0.5, 0.2])
+        np.testing.assert_allclose(result.rgb[inside], expected[inside], rtol=2e-5, atol=2e-6)
+        np.testing.assert_allclose(result.rgb[r2 > 1.02], np.broadcast_to([0.1, 0.2, 0.3], result.rgb[r2 > 1.02].shape))
+
+    def test_plane_under_spot_across_the_cone_edge(self):
+        # Plane z = 0 facing the camera; spot at (0, 0, 2) pointing down −z, δ = 30°, τ = 4, k_q = 0.25.
+        # At radius ρ: d = 2/√(4 + ρ²)·(…), cos = 2/√(4 + ρ²), att = 1/(1 + 0.25(4 + ρ²)),
+        # colour = R_d · att · cos^τ · (n·d) with n·d = cos, and 0 beyond ρ = 2 tan 30°.
+        scene = ortho_scene(
+            objects=[{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "m"}],
+            lights=[{"type": "spot", "position": [0, 0, 2], "direction": [0, 0, -1], "cutoff": 30.0,
+                     "exponent": 4.0, "attenuation": [1.0, 0.0, 0.25]}],
+            materials={"m": {"ambient": [0, 0, 0], "diffuse": [1, 1, 1]}},
+        )
+        result = render(scene).rgb[..., 0]
+        x, y = pixel_centres(64, 64, 4.0)
+        rho2 = x**2 + y**2
+        cos = 2 / np.sqrt(4 + rho2)
+        expected = np.where(cos >= math.cos(math.radians(30)), cos**4 * cos / (1 + 0.25 * (4 + rho2)), 0.0)
+        edge = np.abs(np.sqrt(rho2) - 2 * math.tan(math.radians(30))) < 0.02
+        np.testing.assert_allclose(result[~edge], expected[~edge], rtol=2e-5, atol=1e-6)
+        assert (result[expected == 0] == 0).all() and (result[expected > 0] > 0).all()
+
+    def test_perspective_specular_highlight_at_mirror_point(self):
+        # Camera and point light at the same place on the axis: the highlight (r·v = 1) is at the sphere's
+        # nearest point, imaged at the picture centre; there colour = R_d + R_s with no attenuation.
+        scene = scene_from_dict({
+            "render": {"width": 33, "height": 33, "samples": 1},
+            "camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 30},
+            "materials": {"m": {"ambient": [0, 0, 0], "diffuse": [0.3, 0.3, 0.3], "specular": [0.5, 0.5, 0.5],
+                                "shininess": 20}},
+            "lights": [{"type": "point", "position": [0, 0, 5]}],
+            "objects": [{"type": "sphere", "material": "m"}],
+        })
+        rgb = render(scene).rgb
+        np.testing.assert_allclose(rgb[16, 16], [0.8, 0.8, 0.8], rtol=1e-5)
+        assert rgb[16, 16, 0] == rgb[..., 0].max()
+
+
+class TestSupersampling:
+    def scene(self, clamp):
+        # An emissive disc (emission 4) whose edge crosses pixels: 4×4 samples per pixel.
+        return ortho_scene(
+            objects=[{"type": "sphere", "radius": 1.3, "material": "glow"}],
+            lights=[],
+            materials={"glow": {"ambient": [0, 0, 0], "diffuse": [0, 0, 0], "emission": [4.0, 2.0, 0.5]}},
+            width=16, height=16, samples=4, clamp=clamp,
+        )
+
+    def test_hdr_averages_unclamped_samples(self):
+        result = render(self.scene("none"), keep_samples=True)
+        np.testing.assert_allclose(result.rgb, result.samples.mean(axis=2), rtol=1e-6)
+        assert result.rgb.max() == pytest.approx(4.0)
+        coverage = (result.samples[..., 0] > 0).mean(axis=2)
+        np.testing.assert_allclose(result.rgb[..., 0], 4.0 * coverage, rtol=1e-6)
+
+    def test_clamped_model_clamps_each_sample_before_averaging(self):
+        result = render(self.scene("final"), keep_samples=True)
+        np.testing.assert_allclose(result.rgb, np.clip(result.samples, 0, 1).mean(axis=2), rtol=1e-6)
+        # clamp-then-average differs from average-then-clamp at the antialiased edge
+        edge = (result.samples[..., 0] > 0).mean(axis=2)
+        partial = (edge > 0) & (edge < 1)
+        assert partial.any()
+        average_then_clamp = np.clip(result.samples.mean(axis=2), 0, 1)
+        assert (np.abs(result.rgb - average_then_clamp)[partial].max()) > 0.1
+
+
+class TestAovs:
+    def test_terms_sum_to_the_unclamped_picture(self):
+        scene = ortho_scene(
+            objects=[{"type": "sphere", "material": "m"},
+                     {"type": "plane", "point": [0, 0, -1], "normal": [0, 0, 1], "material": "m"}],
+            lights=[{"type": "point", "position": [1, 1, 3], "ambient": [0.2, 0.2, 0.2]},
+                    {"type": "ambient", "colour": [0.1, 0.1, 0.1]}],
+            materials={"m": {"specular": [1, 1, 1], "shininess": 30, "emission": [0.05, 0, 0]}},
+            samples=2,
+        )
+        result = render(scene, aovs=True)
+        layers = result.aovs
+        total = layers["emission"] + layers["ambient"] + layers["diffuse"] + layers["specular"]
+        np.testing.assert_allclose(total, result.rgb, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(np.linalg.norm(layers["N"], axis=-1), 1.0, rtol=1e-5)
+        centre = layers["Z"][32, 32]
+        assert centre == pytest.approx(9.0, abs=0.01)  # the sphere's top at z = 1 seen from z = 10
+        assert layers["clipped"].max() == 1.0 and layers["clipped"].min() == 0.0
+        assert ((result.rgb > 1).any(axis=-1) <= (layers["clipped"] > 0)).all()
