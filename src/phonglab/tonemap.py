@@ -1,0 +1,455 @@
+"""Tone curves: linear RGB of any range to display-linear RGB.
+
+Each operator is a pure function ``operator(rgb, *, colourspace="sRGB",
+**params)`` on non-negative linear RGB of shape (..., 3) (channels on the last
+axis, any leading shape) and returns display-linear RGB of the same shape,
+roughly in [0, 1]; :mod:`phonglab.display` clamps and encodes the result.
+``colourspace`` names the RGB space of the values, a key of
+``colour.RGB_COLOURSPACES`` (as colour-hdri's operators take it); operators that
+need luminance take its weights from that space, and AgX converts from it to
+Rec. 2020 and back. Exposure is not applied here: it is the display's job.
+
+Operators are chosen by name from :data:`TONEMAPS`:
+
+- ``reinhard``: luminance Reinhard with a white point (Reinhard et al. 2002,
+  eq. 4), hue-preserving.
+- ``pbr-neutral``: Khronos PBR Neutral, the specification's reference GLSL.
+- ``agx``: the AgX base transform as three.js's ``AgXToneMapping``.
+- the global operators of colour-hdri, called as they are (not rewritten),
+  under their own names: ``reinhard2004``, ``filmic``, ``schlick1994``,
+  ``tumblin1999``, ``simple``, ``normalisation``, ``logarithmic``,
+  ``exponential``, ``logarithmic-mapping``, ``exponentiation-mapping``.
+  colour-hdri's ``gamma`` operator (exposure and a power) is left out: those
+  are the display's exposure and encoding.
+
+Several operators (``reinhard`` with its default white, most colour-hdri ones)
+are image-global: they read the maximum or the log-average luminance of the
+whole array, so a pixel's result depends on the image it is part of.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "TONEMAPS",
+    "ToneMap",
+    "colour_hdri_module",
+    "colour_module",
+    "luminance",
+    "luminance_weights",
+    "tonemap",
+    "tonemap_agx",
+    "tonemap_pbr_neutral",
+    "tonemap_reinhard",
+]
+
+#: Message of the warning colour-science and colour-hdri give on import when
+#: optional dependencies (Matplotlib...) are missing; silenced there only.
+_OPTIONAL_API_WARNING = r'".*" related API features are not available'
+
+
+def _quiet_import(name: str) -> ModuleType:
+    """Import ``name``, silencing only its optional-dependency import warnings."""
+    import importlib
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=_OPTIONAL_API_WARNING)
+        return importlib.import_module(name)
+
+
+@functools.cache
+def colour_module() -> ModuleType:
+    """Return the ``colour`` package (colour-science), imported on first use.
+
+    Returns
+    -------
+    module
+        ``colour``, imported with its "Matplotlib related API features are not
+        available" warning silenced (a ``ColourUsageWarning``).
+    """
+    return _quiet_import("colour")
+
+
+@functools.cache
+def colour_hdri_module() -> ModuleType:
+    """Return the ``colour_hdri`` package, imported on first use (warnings as :func:`colour_module`)."""
+    colour_module()
+    return _quiet_import("colour_hdri")
+
+
+def _rgb_colourspace(name: str):
+    """Return the colour-science ``RGB_Colourspace`` named ``name``."""
+    spaces = colour_module().RGB_COLOURSPACES
+    try:
+        return spaces[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown RGB colourspace {name!r}; colour-science knows e.g. "
+            "sRGB, P3-D65, ITU-R BT.2020, ACEScg"
+        ) from None
+
+
+@functools.cache
+def luminance_weights(colourspace: str = "sRGB") -> NDArray[np.float64]:
+    """Return the weights giving relative luminance Y from linear RGB.
+
+    Parameters
+    ----------
+    colourspace : str, optional
+        A key of ``colour.RGB_COLOURSPACES``. Default ``"sRGB"`` (Rec. 709
+        primaries, D65: 0.2126, 0.7152, 0.0722).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        The Y row of the space's RGB-to-XYZ matrix; the weights sum to 1.
+    """
+    weights = np.array(_rgb_colourspace(colourspace).matrix_RGB_to_XYZ[1], dtype=np.float64)
+    weights.setflags(write=False)
+    return weights
+
+
+def luminance(rgb: ArrayLike, colourspace: str = "sRGB") -> NDArray[np.float64]:
+    """Relative luminance Y of linear RGB.
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Linear RGB in ``colourspace``.
+    colourspace : str, optional
+        A key of ``colour.RGB_COLOURSPACES``. Default ``"sRGB"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        ``rgb @ weights`` (float64), same scale as ``rgb``.
+    """
+    return np.asarray(rgb, dtype=np.float64) @ luminance_weights(colourspace)
+
+
+def tonemap_reinhard(
+    rgb: ArrayLike, *, white: float | None = None, colourspace: str = "sRGB"
+) -> NDArray[np.float64]:
+    """Luminance Reinhard with a white point, scaling RGB so hue is kept.
+
+    ``L_out = L (1 + L / white**2) / (1 + L)`` (Reinhard, Stark, Shirley and
+    Ferwerda 2002, "Photographic tone reproduction for digital images", eq. 4,
+    without the key-value scaling, which is the display's exposure). Each pixel's
+    RGB is multiplied by ``L_out / L``; where that pushes a channel above 1 the
+    triple is divided by its largest channel, so the ratio R:G:B (hue and
+    saturation) survives and only luminance is given up.
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Non-negative linear RGB in ``colourspace``, 1.0 = unit intensity.
+    white : float, optional
+        ``L_white``, the smallest luminance mapped to 1 (same units as ``rgb``).
+        Default ``None``: the largest luminance in ``rgb`` (at least 1), the
+        paper's choice, which makes the operator image-global.
+    colourspace : str, optional
+        Space whose luminance weights are used. Default ``"sRGB"`` (Rec. 709).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Display-linear RGB in [0, 1], float64. Black stays black.
+
+    Raises
+    ------
+    ValueError
+        If ``white`` is not finite and positive.
+    """
+    values = np.asarray(rgb, dtype=np.float64)
+    lum = luminance(values, colourspace)
+    if white is None:
+        white = max(float(lum.max(initial=0.0)), 1.0)
+    if not (np.isfinite(white) and white > 0.0):
+        raise ValueError(f"reinhard white must be finite and positive, got {white!r}")
+    # L / white**2 written as (L / white) / white so that 1e30-sized values stay finite.
+    lum_out = lum * (1.0 + (lum / white) / white) / (1.0 + lum)
+    safe = np.where(lum > 0.0, lum, 1.0)
+    scaled = values * (np.where(lum > 0.0, lum_out / safe, 0.0))[..., np.newaxis]
+    peak = scaled.max(axis=-1, keepdims=True)
+    return np.where(peak > 1.0, scaled / np.maximum(peak, 1.0), scaled)
+
+
+#: PBR Neutral: the highlight compression starts at ``0.8 - 0.04`` (after the
+#: 0.04 toe offset) and desaturates towards white with strength 0.15.
+PBR_NEUTRAL_START_COMPRESSION = 0.8 - 0.04
+PBR_NEUTRAL_DESATURATION = 0.15
+
+
+def tonemap_pbr_neutral(rgb: ArrayLike, *, colourspace: str = "sRGB") -> NDArray[np.float64]:
+    """Khronos PBR Neutral tone mapping, as the specification's GLSL defines it.
+
+    With ``x = min(r, g, b)``: subtract ``offset = x - 6.25 x**2`` if
+    ``x < 0.08`` else ``0.04``; if the peak ``p = max(r, g, b)`` is below
+    ``startCompression = 0.8 - 0.04`` stop there; otherwise scale the colour by
+    ``p' / p`` with ``p' = 1 - d**2 / (p + d - startCompression)``,
+    ``d = 1 - startCompression``, and mix it towards ``(p', p', p')`` by
+    ``g = 1 - 1 / (0.15 (p - p') + 1)``. (Khronos "PBR Neutral" tone mapper,
+    KhronosGroup/ToneMapping, reference implementation ``PBRNeutralToneMapping``.)
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Non-negative linear RGB (the specification uses linear Rec. 709 / sRGB
+        primaries; the curve itself does not depend on them).
+    colourspace : str, optional
+        Accepted for a uniform operator signature; unused.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Display-linear RGB in [0, 1], float64.
+    """
+    del colourspace
+    color = np.asarray(rgb, dtype=np.float64)
+    x = color.min(axis=-1, keepdims=True)
+    offset = np.where(x < 0.08, x - 6.25 * x * x, 0.04)
+    color = color - offset
+    peak = color.max(axis=-1, keepdims=True)
+    start = PBR_NEUTRAL_START_COMPRESSION
+    d = 1.0 - start
+    new_peak = 1.0 - d * d / (np.maximum(peak, start) + d - start)
+    compressed = color * (new_peak / np.where(peak > 0.0, peak, 1.0))
+    g = 1.0 - 1.0 / (PBR_NEUTRAL_DESATURATION * (peak - new_peak) + 1.0)
+    mixed = compressed * (1.0 - g) + new_peak * g
+    return np.where(peak < start, color, mixed)
+
+
+def _glsl_mat3(*columns: tuple[float, float, float]) -> NDArray[np.float64]:
+    """Return the row-major matrix of a GLSL ``mat3(col0, col1, col2)``."""
+    matrix = np.array(columns, dtype=np.float64).T
+    matrix.setflags(write=False)
+    return matrix
+
+
+# three.js AgXToneMapping constants (GLSL column-major, transposed here so that
+# ``matrix @ rgb`` does what ``mat3 * vec3`` does in the shader).
+AGX_REC709_TO_REC2020 = _glsl_mat3(
+    (0.6274, 0.0691, 0.0164), (0.3293, 0.9195, 0.0880), (0.0433, 0.0113, 0.8956)
+)
+AGX_REC2020_TO_REC709 = _glsl_mat3(
+    (1.6605, -0.1246, -0.0182), (-0.5876, 1.1329, -0.1006), (-0.0728, -0.0083, 1.1187)
+)
+AGX_INSET = _glsl_mat3(
+    (0.856627153315983, 0.137318972929847, 0.11189821299995),
+    (0.0951212405381588, 0.761241990602591, 0.0767994186031903),
+    (0.0482516061458583, 0.101439036467562, 0.811302368396859),
+)
+AGX_OUTSET = _glsl_mat3(
+    (1.1271005818144368, -0.1413297634984383, -0.14132976349843826),
+    (-0.11060664309660323, 1.157823702216272, -0.11060664309660294),
+    (-0.016493938717834573, -0.016493938717834257, 1.2519364065950405),
+)
+#: log2 of the encoding range: log2(2**-10 * 0.18) and log2(2**6.5 * 0.18).
+AGX_MIN_EV = -12.47393
+AGX_MAX_EV = 4.026069
+
+
+def _agx_contrast(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The 6th-order polynomial fit of AgX's default sigmoid, on [0, 1]."""
+    x2 = x * x
+    x4 = x2 * x2
+    return (
+        15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4
+        - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232
+    )
+
+
+def _agx_rec709(rgb: NDArray[np.float64]) -> NDArray[np.float64]:
+    """three.js ``AgXToneMapping`` on linear Rec. 709 (exposure already applied)."""
+    v = rgb @ AGX_REC709_TO_REC2020.T
+    v = v @ AGX_INSET.T
+    v = np.log2(np.maximum(v, 1e-10))
+    v = np.clip((v - AGX_MIN_EV) / (AGX_MAX_EV - AGX_MIN_EV), 0.0, 1.0)
+    v = _agx_contrast(v)
+    v = v @ AGX_OUTSET.T
+    v = np.power(np.maximum(v, 0.0), 2.2)
+    v = v @ AGX_REC2020_TO_REC709.T
+    return np.clip(v, 0.0, 1.0)
+
+
+def tonemap_agx(rgb: ArrayLike, *, colourspace: str = "sRGB") -> NDArray[np.float64]:
+    """The AgX base transform, as three.js's ``AgXToneMapping``.
+
+    Follows three.js ``src/renderers/shaders/ShaderChunk/tonemapping_pars_fragment.glsl.js``
+    in the form with an explicit ``AgXOutsetMatrix`` and a final clamp (three.js
+    added AgX in PR #27366, r160, after Filament's port of Blender's AgX): linear
+    Rec. 709 to Rec. 2020 (BT.2407 matrix), the inset matrix, ``log2`` encoding
+    between -12.47393 and 4.026069 EV, the 6th-order sigmoid polynomial, the
+    outset matrix, a 2.2 power back to linear, Rec. 2020 to Rec. 709 and a
+    clamp to [0, 1]. No look (the "base" transform).
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Non-negative linear RGB in ``colourspace``.
+    colourspace : str, optional
+        Space of ``rgb``. Default ``"sRGB"`` (three.js's linear sRGB, exact).
+        Other spaces are converted to Rec. 709 first and back afterwards.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Display-linear RGB in ``colourspace``, float64, in [0, 1] for sRGB.
+    """
+    values = np.asarray(rgb, dtype=np.float64)
+    if colourspace == "sRGB":
+        return _agx_rec709(values)
+    to_709, from_709 = _rgb_to_rgb(colourspace, "sRGB"), _rgb_to_rgb("sRGB", colourspace)
+    return _agx_rec709(values @ to_709.T) @ from_709.T
+
+
+@functools.cache
+def _rgb_to_rgb(source: str, target: str) -> NDArray[np.float64]:
+    """Linear RGB-to-RGB matrix between two colour-science spaces (Bradford CAT)."""
+    colour = colour_module()
+    matrix = colour.matrix_RGB_to_RGB(
+        _rgb_colourspace(source), _rgb_colourspace(target), chromatic_adaptation_transform="Bradford"
+    )
+    matrix = np.asarray(matrix, dtype=np.float64)
+    matrix.setflags(write=False)
+    return matrix
+
+
+def _colour_hdri_operator(
+    suffix: str, takes_colourspace: bool
+) -> Callable[..., NDArray[np.float64]]:
+    """Wrap ``colour_hdri.tonemapping_operator_<suffix>`` as a tone curve.
+
+    The wrapper calls the colour-hdri function unchanged, passing ``colourspace``
+    where it takes one, and sets black pixels (all channels 0) to 0: the
+    luminance-ratio operators compute ``0 / 0`` there.
+    """
+
+    def operator(
+        rgb: ArrayLike, *, colourspace: str = "sRGB", **params: float
+    ) -> NDArray[np.float64]:
+        function = getattr(colour_hdri_module(), f"tonemapping_operator_{suffix}")
+        values = np.asarray(rgb, dtype=np.float64)
+        if takes_colourspace:
+            params["colourspace"] = _rgb_colourspace(colourspace)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mapped = np.asarray(function(values, **params), dtype=np.float64)
+        black = ~(values > 0.0).any(axis=-1, keepdims=True)
+        return np.where(black, 0.0, mapped)
+
+    operator.__name__ = f"tonemap_{suffix}"
+    operator.__doc__ = (
+        f"colour-hdri ``tonemapping_operator_{suffix}`` on (..., 3) linear RGB; "
+        "keyword parameters are passed through, black stays black."
+    )
+    return operator
+
+
+@dataclass(frozen=True)
+class ToneMap:
+    """A registered tone curve.
+
+    Attributes
+    ----------
+    function : callable
+        ``function(rgb, *, colourspace="sRGB", **params)`` -> (..., 3) display-linear RGB.
+    description : str
+        One line for a listing.
+    hue_preserving : bool
+        Whether every pixel's R:G:B ratio is kept (a luminance scale), so that
+        the curve shows overexposure without clamping's hue shift.
+    """
+
+    function: Callable[..., NDArray[np.float64]]
+    description: str
+    hue_preserving: bool
+
+
+#: colour-hdri operator suffixes: (registry name, whether it takes ``colourspace``,
+#: whether it scales RGB by a luminance ratio, description).
+_COLOUR_HDRI = {
+    "Reinhard2004": ("reinhard2004", True, False,
+                     "colour-hdri Reinhard and Devlin 2004 photoreceptor model, per channel, image-global"),
+    "filmic": ("filmic", False, False,
+               "colour-hdri filmic curve (Hable 2010, Uncharted 2), per channel"),
+    "Schlick1994": ("schlick1994", True, True,
+                    "colour-hdri Schlick 1994 rational mapping of luminance, image-global"),
+    "Tumblin1999": ("tumblin1999", True, True,
+                    "colour-hdri Tumblin, Hodgins and Guenter 1999 brightness-preserving mapping, image-global"),
+    "simple": ("simple", False, False, "colour-hdri x / (1 + x) per channel"),
+    "normalisation": ("normalisation", True, True,
+                      "colour-hdri division by the image's maximum luminance"),
+    "logarithmic": ("logarithmic", True, True,
+                    "colour-hdri logarithmic mapping of luminance, image-global"),
+    "exponential": ("exponential", True, True,
+                    "colour-hdri exponential mapping of luminance about its log-average"),
+    "logarithmic_mapping": ("logarithmic-mapping", True, True,
+                            "colour-hdri Schlick 1994 logarithmic mapping, image-global"),
+    "exponentiation_mapping": ("exponentiation-mapping", True, True,
+                               "colour-hdri Schlick 1994 exponentiation mapping, image-global"),
+}
+
+#: Tone curves by name.
+TONEMAPS: dict[str, ToneMap] = {
+    "reinhard": ToneMap(
+        tonemap_reinhard,
+        "Reinhard 2002 on luminance with a white point (default: the image's brightest), hue-preserving",
+        True,
+    ),
+    "pbr-neutral": ToneMap(
+        tonemap_pbr_neutral,
+        "Khronos PBR Neutral: base colours kept up to 0.76, highlights compressed towards white",
+        False,
+    ),
+    "agx": ToneMap(
+        tonemap_agx,
+        "AgX base transform (three.js AgXToneMapping: Rec.2020 inset, log2 sigmoid, outset)",
+        False,
+    ),
+    **{
+        name: ToneMap(_colour_hdri_operator(suffix, takes), description, ratio)
+        for suffix, (name, takes, ratio, description) in _COLOUR_HDRI.items()
+    },
+}
+
+
+def tonemap(
+    rgb: ArrayLike, method: str = "reinhard", *, colourspace: str = "sRGB", **params: object
+) -> NDArray[np.float64]:
+    """Apply the tone curve registered under ``method`` in :data:`TONEMAPS`.
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Non-negative linear RGB in ``colourspace``.
+    method : str, optional
+        A key of :data:`TONEMAPS`. Default ``"reinhard"``.
+    colourspace : str, optional
+        Key of ``colour.RGB_COLOURSPACES`` naming the space of ``rgb``.
+    **params
+        Passed to the operator (for example ``white`` for ``reinhard``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Display-linear RGB, float64.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is not registered; the message lists the registered names.
+    """
+    try:
+        entry = TONEMAPS[method]
+    except KeyError:
+        names = ", ".join(sorted(TONEMAPS))
+        raise ValueError(f"unknown tone curve {method!r}; choose one of: {names}") from None
+    return entry.function(rgb, colourspace=colourspace, **params)
