@@ -50,35 +50,46 @@ class RenderResult:
     samples: np.ndarray | None = None
 
 
-def _material_pairs(scene: Scene, gbuffer: GBuffer):
-    """Front/back material lists for shade() and each hit's index into them (one entry per used pair)."""
-    materials = [m for _, m in scene.materials]
-    front = gbuffer.material_id[gbuffer.mask]
-    back = gbuffer.back_material_id[gbuffer.mask]
-    back = np.where(back < 0, front, back)
-    pairs, index = np.unique(np.stack([front, back], axis=-1), axis=0, return_inverse=True)
-    return [materials[f] for f, _ in pairs], [materials[b] for _, b in pairs], index.reshape(-1)
+@dataclass(frozen=True)
+class _MaterialPairs:
+    """The (front, back) material pairs the scene's objects use, for shade()'s material tables.
+
+    ``front`` and ``back`` are equally long lists of `Material`; ``of_object`` (n_objects,) int32 maps each
+    object to its pair (an object without a back material uses its front one on both sides)."""
+
+    front: list
+    back: list
+    of_object: np.ndarray
+
+    @classmethod
+    def of(cls, scene: Scene) -> "_MaterialPairs":
+        materials = [m for _, m in scene.materials]
+        keys = [(o.material_id, o.back_material_id if o.back_material_id >= 0 else o.material_id)
+                for o in scene.objects]
+        pairs = sorted(set(keys))
+        index = {pair: i for i, pair in enumerate(pairs)}
+        return cls([materials[f] for f, _ in pairs], [materials[b] for _, b in pairs],
+                   np.array([index[k] for k in keys], dtype=np.int32))
 
 
-def _shade_tile(scene: Scene, gbuffer: GBuffer, with_terms: bool):
+def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_terms: bool):
     """The model's radiance for the hit samples (clamped if the model clamps), and with ``with_terms`` the
     unclamped per-term buffers; (None, None) where nothing is hit."""
     hit = gbuffer.mask
     if not hit.any():
         return None, None
-    front, back, ids = _material_pairs(scene, gbuffer)
     camera = scene.camera
     result = shade(
         gbuffer.P[hit].astype(np.float32),
         gbuffer.N[hit].astype(np.float32),
         scene.lights,
-        front,
+        pairs.front,
         scene.render.model,
         eye=camera.position,
         view_direction=tuple(-c for c in camera.view_direction),
-        back_material=back,
+        back_material=pairs.back,
         aovs=with_terms,
-        material_ids=ids,
+        material_ids=pairs.of_object[gbuffer.object_id[hit]],
         front_facing=gbuffer.front_facing[hit],
     )
     return result if with_terms else (result, None)
@@ -108,6 +119,7 @@ def render(
     width, height, n = settings.width, settings.height, settings.samples
     origins, directions = generate_rays(scene.camera, width, height, n)
     tracer = Tracer(scene.objects)
+    pairs = _MaterialPairs.of(scene)
     clamp = settings.model.clamp == "final"
     background = np.asarray(settings.background, dtype=np.float32)
     shown_background = np.clip(background, 0.0, 1.0) if clamp else background
@@ -119,7 +131,7 @@ def render(
     for top in range(0, height, _TILE_ROWS):
         rows = slice(top, min(top + _TILE_ROWS, height))
         gbuffer = tracer.trace(origins[rows], directions[rows])
-        radiance, terms = _shade_tile(scene, gbuffer, aovs or keep_samples)
+        radiance, terms = _shade_tile(scene, pairs, gbuffer, aovs or keep_samples)
         samples = np.empty(gbuffer.shape + (3,), np.float32)
         samples[...] = shown_background
         if radiance is not None:
