@@ -696,9 +696,6 @@ class Colorimetry:
 # Spectral scene objects and weights
 
 
-SpectrumLike = "Spectrum | tuple[float, float, float]"
-
-
 @dataclass(frozen=True, eq=False)
 class SpectralMaterial:
     """A Phong material whose terms are spectra (an RGB triple is upsampled when the weights are built).
