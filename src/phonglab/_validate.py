@@ -7,7 +7,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["as_triple", "as_direction", "as_scalar", "as_nonnegative", "as_flag", "as_choice"]
+__all__ = ["vector3", "as_triple", "as_direction", "as_scalar", "as_nonnegative", "as_flag", "as_choice"]
 
 
 def _describe(value: object) -> str:
@@ -85,3 +85,14 @@ def as_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
         listed = ", ".join(repr(c) for c in choices)
         raise ValueError(f"{name}: must be one of {listed}, got {_describe(value)}")
     return value
+
+
+def vector3(name: str, value: object) -> tuple[float, float, float]:
+    """Return ``value`` as three finite floats or raise ``ValueError`` naming ``name`` (geometry, camera)."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}") from None
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
+    return (float(array[0]), float(array[1]), float(array[2]))

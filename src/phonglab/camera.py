@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._validate import vector3 as _vector3
+
 __all__ = [
     "PerspectiveCamera",
     "OrthographicCamera",
@@ -26,17 +28,6 @@ __all__ = [
     "generate_rays",
     "subpixel_offsets",
 ]
-
-
-def _vector3(name: str, value) -> tuple[float, float, float]:
-    """Return ``value`` as a tuple of three finite floats or raise ``ValueError``."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}") from None
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
-    return (float(array[0]), float(array[1]), float(array[2]))
 
 
 def _finite_scalar(name: str, value) -> float:

@@ -31,6 +31,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from ._validate import vector3 as _vector3
+
 __all__ = [
     "Transform",
     "Sphere",
@@ -48,17 +50,6 @@ __all__ = [
 
 # --------------------------------------------------------------------------------------
 # Validation helpers
-
-
-def _vector3(name: str, value) -> tuple[float, float, float]:
-    """Return ``value`` as three finite floats or raise ``ValueError`` naming ``name``."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}") from None
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
-    return (float(array[0]), float(array[1]), float(array[2]))
 
 
 def _positive(name: str, value) -> float:
