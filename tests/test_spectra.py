@@ -235,10 +235,16 @@ class TestColorimetry:
     def test_grey_is_constant(self):
         np.testing.assert_array_equal(Colorimetry().reflectance_from_RGB((0.4, 0.4, 0.4)).values, np.full(85, 0.4))
 
-    @pytest.mark.parametrize("rgb", [(1.2, 0.5, 0.5), (0.5, -0.1, 0.5), (1.0, 0.0, 0.0)])
+    @pytest.mark.parametrize("rgb", [(1.2, 0.5, 0.5), (0.5, -0.1, 0.5)])
     def test_jakob_range(self, rgb):
-        with pytest.raises(ValueError, match=r"RGB \(.*\): Jakob 2019 needs reflectances in \(0, 1\]"):
+        with pytest.raises(ValueError, match=r"RGB \(.*\): Jakob 2019 needs reflectances in \[0, 1\]"):
             Colorimetry().reflectance_from_RGB(rgb)
+
+    @pytest.mark.parametrize("rgb", [(0.5, 0.0, 0.0), (0.0, 0.50980392, 0.50980392), (0.5, 0.5, 0.0)])
+    def test_jakob_zero_channels_within_1e4(self, rgb):
+        colorimetry = Colorimetry()
+        spectrum = colorimetry.reflectance_from_RGB(rgb)
+        np.testing.assert_allclose(colorimetry.RGB(spectrum.values * colorimetry.white.values), rgb, atol=1.0001e-4)
 
     def test_jakob_unreachable_colour(self):
         with pytest.raises(ValueError, match=r"RGB \(1.0, 0.01, 0.01\): no Jakob 2019 reflectance .* Rec.2020"):

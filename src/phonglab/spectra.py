@@ -504,16 +504,21 @@ def _polish_Jakob2019(coefficients: np.ndarray, target: np.ndarray, weights: np.
 _JAKOB_TOLERANCE = 1e-6
 """Largest working-space round-trip error accepted for a Jakob 2019 reflectance."""
 
+_JAKOB_FLOOR = 1e-4
+"""Smallest channel value a Jakob 2019 reflectance is solved for."""
+
 
 def _reflectance_Jakob2019(rgb: np.ndarray, colorimetry: "Colorimetry") -> np.ndarray:
     """Jakob and Hanika (2019): a sigmoid-polynomial reflectance whose colour under the white is ``rgb``.
 
     colour-science's ``find_coefficients_Jakob2019`` solves (in CIELAB, under the working space's white
     illuminant); a few Newton steps in the working space then make the round trip exact to ~1e-12.
+    A sigmoid spectrum is never exactly 0, so channels below `_JAKOB_FLOOR` are solved as `_JAKOB_FLOOR`
+    (an RGB error of at most 1e-4: red plastic's (0.5, 0, 0) works).
     """
-    if np.any(rgb <= 0) or np.any(rgb > 1):
-        raise ValueError(f"RGB {tuple(float(v) for v in rgb)}: Jakob 2019 needs reflectances in (0, 1] per channel "
-                         "(exact grey and black are also accepted)")
+    if np.any(rgb < 0) or np.any(rgb > 1):
+        raise ValueError(f"RGB {tuple(float(v) for v in rgb)}: Jakob 2019 needs reflectances in [0, 1] per channel")
+    rgb = np.maximum(rgb, _JAKOB_FLOOR)
     grid = colorimetry.grid
     cmfs = colour.MultiSpectralDistributions(grid.cmfs, grid.wavelengths)
     white = colour.SpectralDistribution(colorimetry.white.values, grid.wavelengths)
