@@ -292,6 +292,9 @@ class TestEncodings:
         assert get_working_space("sRGB").name == "lin_rec709"
         assert get_working_space("ACEScg").name == "acescg"
         assert get_working_space("Linear Rec.709 (sRGB)").name == "lin_rec709"
+        # The canonical names of phonglab.colourspaces resolve too.
+        assert get_working_space("Rec.2020").name == "lin_rec2020"
+        assert get_working_space("Display P3").name == "lin_p3d65"
 
 
 class TestToneMappedDisplays:

@@ -296,10 +296,15 @@ WORKING_SPACES: dict[str, WorkingSpace] = {
                      "linear Rec. 2020 primaries, D65"),
     )
 }
-#: Other spellings accepted by :func:`get_working_space` (compared case-insensitively).
+#: Other spellings accepted by :func:`get_working_space` (compared case-insensitively),
+#: including the canonical names of :mod:`phonglab.colourspaces` ("sRGB", "ACEScg",
+#: "Rec.2020", "Display P3") and the OCIO names it writes to EXR headers.
 _WORKING_SPACE_ALIASES = {
     "srgb": "lin_rec709", "linear rec.709 (srgb)": "lin_rec709", "lin_srgb": "lin_rec709",
-    "lin_ap1": "acescg", "linear p3-d65": "lin_p3d65", "linear rec.2020": "lin_rec2020",
+    "rec.709": "lin_rec709", "rec709": "lin_rec709", "linear srgb": "lin_rec709",
+    "lin_ap1": "acescg", "ap1": "acescg",
+    "linear p3-d65": "lin_p3d65", "display p3": "lin_p3d65", "p3": "lin_p3d65", "p3-d65": "lin_p3d65",
+    "linear rec.2020": "lin_rec2020", "rec.2020": "lin_rec2020", "rec2020": "lin_rec2020",
 }
 
 
