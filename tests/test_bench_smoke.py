@@ -1,0 +1,152 @@
+"""scripts/bench.py keeps working: ``--smoke`` runs every section at tiny sizes and writes complete results.
+
+No timing is asserted (the numbers depend on the machine and its load); what is asserted is that every section
+ran and produced finite numbers, and that the images it compares agree, so the benchmark stays honest.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "bench.py"
+SECTIONS = ("peer", "spectral", "scaling", "memory", "end_to_end", "batch")
+TARGETS = ("shading", "spectral", "exponent", "memory", "batch")
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    done = subprocess.run([sys.executable, str(SCRIPT), "--smoke", "--out", str(out)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-4000:]
+    return out, json.loads((out / "bench.json").read_text(encoding="utf-8"))
+
+
+def _numbers(value, path="bench"):
+    """Every number in a JSON value, with its key path."""
+    if isinstance(value, bool):
+        return
+    if isinstance(value, (int, float)):
+        yield path, value
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            yield from _numbers(item, f"{path}.{key}")
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            yield from _numbers(item, f"{path}[{index}]")
+
+
+def _positive(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+
+
+def test_every_section_is_present(bench):
+    _, results = bench
+    assert results["smoke"] is True
+    for name in ("schema", "command", "machine", "settings", "targets", "total_s", *SECTIONS):
+        assert name in results, name
+    assert [t["name"] for t in results["targets"]] == list(TARGETS)
+    for target in results["targets"]:
+        assert target["pass"] in (True, False, None)
+
+
+def test_every_number_is_finite(bench):
+    _, results = bench
+    numbers = list(_numbers(results))
+    assert len(numbers) > 100
+    bad = [(path, value) for path, value in numbers if not math.isfinite(value)]
+    assert not bad
+
+
+def test_peer_section(bench):
+    _, results = bench
+    peer = results["peer"]
+    implementations = peer["implementations"]
+    for name in ("phonglab_rgb", "numpy"):
+        entry = implementations[name]
+        assert _positive(entry["median_s"]) and _positive(entry["pixel_lights_per_s"])
+        assert len(entry["times_s"]) >= 1 and all(_positive(t) for t in entry["times_s"])
+    # The naive numpy floor evaluates the same model: its picture must match phonglab's to float32 rounding.
+    assert implementations["numpy"]["difference_to_phonglab_rgb"]["max_rel_to_peak"] < 1e-4
+
+
+def test_llvmpipe_peer(bench):
+    _, results = bench
+    peer = results["peer"]
+    implementations = peer["implementations"]
+    if "llvmpipe" not in implementations:
+        assert not os.environ.get("PHONGLAB_REQUIRE_MESA"), "PHONGLAB_REQUIRE_MESA is set but llvmpipe did not run"
+        assert any(note.startswith("llvmpipe skipped") for note in peer["notes"])
+        pytest.skip("OSMesa is not available: " + "; ".join(peer["notes"]))
+    entry = implementations["llvmpipe"]
+    assert "llvmpipe" in peer["llvmpipe"]["renderer"]
+    assert _positive(entry["median_s"])
+    assert _positive(implementations["phonglab_rgb"]["ratio_to_llvmpipe"])
+    # Mesa's GLSL shader and phonglab shade the same G-buffer with the same model: same picture.
+    difference = entry["difference_to_phonglab_rgb"]
+    assert difference["reference_peak"] > 0.1  # the lights reach the surface
+    assert difference["max_rel_to_peak"] < 1e-4
+
+
+def test_spectral_section(bench):
+    _, results = bench
+    spectral = results["spectral"]
+    if spectral.get("skipped"):
+        assert "phonglab_spectral" not in results["peer"]["implementations"]
+        pytest.skip(spectral["skipped"])
+    assert spectral["wavelengths"] == 81
+    assert _positive(spectral["factorised_median_s"]) and _positive(spectral["brute_force_median_s"])
+    assert _positive(results["peer"]["spectral_to_rgb"])
+    # Factorised weights and the per-wavelength evaluation are the same sum, ordered differently.
+    assert spectral["difference"]["max_rel_to_peak"] < 1e-5
+
+
+def test_scaling_and_memory_sections(bench):
+    _, results = bench
+    scaling = results["scaling"]
+    lights = [p["lights"] for p in scaling["points"] if p["series"] == "lights"]
+    assert lights == [1, 2, 4, 8, 16, 32, 64]
+    assert len([p for p in scaling["points"] if p["series"] == "resolution"]) >= 2
+    assert math.isfinite(scaling["exponent"])
+    assert set(scaling["exponent_by_series"]) == {"resolution", "lights"}
+    sizes = results["memory"]["sizes"]
+    assert len(sizes) >= 2
+    for row in sizes:
+        assert _positive(row["baseline_mb"]) and row["peak_kb"] >= row["before_shade_kb"]
+        # the process holds the G-buffer (24 bytes per pixel) while it shades
+        assert row["peak_kb"] - row["baseline_kb"] > 0
+
+
+def test_end_to_end_and_batch_sections(bench):
+    _, results = bench
+    e2e = results["end_to_end"]
+    assert _positive(e2e["cold_s"]) and _positive(e2e["warm_s"])
+    for run in e2e["runs"]:
+        assert any(name.endswith(".exr") for name in run["outputs"])
+        assert any(name.endswith(".png") for name in run["outputs"])
+    batch = results["batch"]
+    if batch.get("skipped"):
+        pytest.skip(batch["skipped"])
+    assert _positive(batch["speedup_2_over_1"])
+    for run in batch["runs"].values():
+        assert run["jobs"] > 0 and _positive(run["jobs_per_s"])
+
+
+def test_table_and_plot(bench):
+    out, results = bench
+    table = (out / "bench.md").read_text(encoding="utf-8")
+    for heading in ("## Shading", "## Spectral", "## Scaling", "## Peak memory", "## End to end", "## Batch",
+                    "## Targets"):
+        assert heading in table
+    if results["plot"] is None:
+        assert "matplotlib" in results["plot_skipped"]
+    else:
+        assert (out / results["plot"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
