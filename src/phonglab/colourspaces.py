@@ -23,6 +23,7 @@ with warnings.catch_warnings():
     import colour
 
 __all__ = [
+    "matrix_RGB_to_RGB",
     "WorkingSpace",
     "working_space",
     "WORKING_SPACES",
@@ -214,3 +215,13 @@ def working_space(name: str | WorkingSpace = DEFAULT_WORKING_SPACE) -> WorkingSp
         key, exr_name = WORKING_SPACES[canonical]
         _SPACES[canonical] = WorkingSpace(canonical, colour.RGB_COLOURSPACES[key], exr_name)
     return _SPACES[canonical]
+
+
+def matrix_RGB_to_RGB(source: str | WorkingSpace, target: str | WorkingSpace = "sRGB",
+                      adaptation: str = "Bradford") -> np.ndarray:
+    """(3, 3) matrix from linear ``source`` RGB to linear ``target`` RGB, adapting the source's white to the
+    target's (identity when both are the same space)."""
+    source, target = working_space(source), working_space(target)
+    if source.name == target.name:
+        return np.eye(3)
+    return target.matrix_XYZ_to_RGB(source.white_XYZ, adaptation) @ source.matrix_RGB_to_XYZ()

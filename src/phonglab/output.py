@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .colourspaces import matrix_RGB_to_RGB, working_space
 from .display import display_clip, quantize
 from .exr import write_exr
 from .png import write_png
@@ -37,6 +38,7 @@ def provenance(scene: Scene) -> dict[str, str]:
         "model_flags": json.dumps(settings.model.flags, sort_keys=True),
         "samples_per_pixel": str(settings.samples**2),
         "working_space": settings.colour_space,
+        "mode": settings.mode,
     }
 
 
@@ -48,6 +50,9 @@ def output_paths(scene: Scene, outdir: Path) -> tuple[Path, Path]:
 def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tuple[Path, Path]:
     """Write ``result`` as EXR (with the AOV layers it has) and PNG (the GL look: exposure, clamp, sRGB).
 
+    The EXR is in the working space (its ``chromaticities`` and ``colourSpace`` say which); the PNG converts
+    it to Rec.709 primaries (Bradford adaptation where the whites differ) before the clamp and the encoding.
+
     Returns the two paths. ``outdir`` is created if needed.
     """
     outdir = Path(outdir)
@@ -55,10 +60,13 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     exr_path, png_path = output_paths(scene, outdir)
     attributes = provenance(scene)
     settings = scene.output
-    code_values = quantize(display_clip(result.rgb, settings.exposure), settings.png_bits)
+    space = working_space(scene.render.colour_space)
+    display_rgb = result.rgb @ matrix_RGB_to_RGB(space, "sRGB").T.astype(np.float32)
+    code_values = quantize(display_clip(display_rgb, settings.exposure), settings.png_bits)
     layers = {name: (np.asarray(array), _RGB_LAYERS[name]) for name, array in result.aovs.items()}
     write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
-              colour_space="lin_rec709", attributes=attributes, layers=layers or None)
+              chromaticities=space.chromaticities, colour_space=space.exr_name, attributes=attributes,
+              layers=layers or None)
     png_text = dict(attributes, exposure_ev=f"{settings.exposure:g}", display="clip")
     write_png(png_path, code_values, text=png_text)
     return exr_path, png_path

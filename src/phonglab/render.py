@@ -1,5 +1,8 @@
 """Scene → picture: primary rays, G-buffer, shade(), supersampling.
 
+In spectral mode the kernel is the same; only its per-(material, light, term) weights come from spectra,
+integrated once per render.
+
 The picture is the average of a pixel's n×n samples as the light model returns them: unclamped radiance for
 ``clamp = "none"`` (HDR), and for ``clamp = "final"`` each sample clamped to [0, 1] *before* averaging, as a GL
 framebuffer with multisampling would. Background samples take ``render.background`` (clamped too when the
@@ -16,7 +19,9 @@ import numpy as np
 from .camera import generate_rays
 from .geometry import GBuffer, Tracer
 from .scene import Scene
-from .shading import AOV_NAMES, shade
+from .lights import AmbientLight
+from .shading import AOV_NAMES, ShadingWeights, shade
+from .spectra import spectral_weights
 
 __all__ = ["RenderResult", "render", "AOV_LAYERS"]
 
@@ -60,16 +65,31 @@ class _MaterialPairs:
     front: list
     back: list
     of_object: np.ndarray
+    weights: ShadingWeights | None
 
     @classmethod
     def of(cls, scene: Scene) -> "_MaterialPairs":
+        """The pairs of ``scene``, with the spectral weights of each (pair, light, term) in spectral mode."""
         materials = [m for _, m in scene.materials]
         keys = [(o.material_id, o.back_material_id if o.back_material_id >= 0 else o.material_id)
                 for o in scene.objects]
         pairs = sorted(set(keys))
         index = {pair: i for i, pair in enumerate(pairs)}
         return cls([materials[f] for f, _ in pairs], [materials[b] for _, b in pairs],
-                   np.array([index[k] for k in keys], dtype=np.int32))
+                   np.array([index[k] for k in keys], dtype=np.int32), _spectral_weights(scene, pairs))
+
+
+def _spectral_weights(scene: Scene, pairs: list[tuple[int, int]]) -> ShadingWeights | None:
+    """Each (material pair, light, term) product spectrum integrated once to a working-space triple."""
+    spectral = scene.spectral
+    if spectral is None:
+        return None
+    shaded = [s for s in spectral.lights if not isinstance(s.light, AmbientLight)]
+    ambient = [s for s in spectral.lights if isinstance(s.light, AmbientLight)]
+    return spectral_weights(
+        [spectral.materials[f] for f, _ in pairs], shaded, ambient, spectral.global_ambient,
+        spectral.colorimetry, back_materials=[spectral.materials[b] for _, b in pairs],
+    )
 
 
 def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_terms: bool):
@@ -91,6 +111,7 @@ def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_term
         aovs=with_terms,
         material_ids=pairs.of_object[gbuffer.object_id[hit]],
         front_facing=gbuffer.front_facing[hit],
+        weights=pairs.weights,
     )
     return result if with_terms else (result, None)
 

@@ -20,8 +20,11 @@ from typing import Any
 from .camera import OrthographicCamera, PerspectiveCamera
 from .geometry import Box, Mesh, Plane, Sphere, Transform, load_mesh
 from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, light_from_gl
+from .colourspaces import working_space
 from .materials import GL_MATERIALS, Material
 from .model import CLAMP_MODES, SPECULAR_MODELS, LightModel
+from .scene_colours import SpectrumSpec, parse_colour, resolve_colour
+from .spectra import Colorimetry, SpectralGrid, SpectralLight, SpectralMaterial, Spectrum, rgb_of
 
 __all__ = [
     "SceneError",
@@ -57,6 +60,7 @@ class Field:
     description: str
     choices: tuple[str, ...] = ()
     minimum: float | None = None
+    role: str = "light"
 
 
 REQUIRED = object()
@@ -101,6 +105,10 @@ def _scale(value: object) -> float | tuple[float, ...]:
     return _number(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else _vector(3)(value)
 
 
+def _colour(value: object) -> tuple[float, ...] | SpectrumSpec:
+    return _vector(3)(value) if isinstance(value, (list, tuple)) else parse_colour(value)
+
+
 KINDS: dict[str, Callable[[object], Any]] = {
     "number": _number,
     "integer": _integer,
@@ -108,7 +116,7 @@ KINDS: dict[str, Callable[[object], Any]] = {
     "string": _string,
     "vec3": _vector(3),
     "vec4": _vector(4),
-    "colour": _vector(3),
+    "colour": _colour,
     "scale": _scale,
 }
 
@@ -119,7 +127,14 @@ _JSON_KINDS: dict[str, dict[str, Any]] = {
     "string": {"type": "string"},
     "vec3": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
     "vec4": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4},
-    "colour": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+    "colour": {"oneOf": [
+        {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        {"type": "string", "description": "named illuminant (lights) or reflectance (materials)"},
+        {"type": "object", "properties": {
+            "illuminant": {"type": "string"}, "blackbody": {"type": "number"}, "reflectance": {"type": "string"},
+            "csv": {"type": "string"}, "samples": {"type": "array", "items": {"type": "array"}},
+            "rgb": {"type": "array", "items": {"type": "number"}}, "intensity": {"type": "number"},
+            "normalise": {"type": "boolean"}}, "additionalProperties": False}]},
     "scale": {"oneOf": [{"type": "number"}, {"type": "array", "items": {"type": "number"},
                                               "minItems": 3, "maxItems": 3}]},
 }
@@ -158,8 +173,21 @@ SCHEMA: dict[str, Any] = {
         "samples": F("integer", 2, "n: n×n stratified samples per pixel", minimum=1),
         "model": F("string", "slides", "Light model preset", ("slides", "opengl")),
         "background": F("colour", (0.0, 0.0, 0.0), "Radiance where no object is hit, linear RGB"),
-        "colour_space": F("string", "sRGB", "Working colour space (linear Rec.709 primaries)", ("sRGB",)),
+        "colour_space": F("string", "sRGB", "Working colour space: sRGB (linear Rec.709), ACEScg, Rec.2020, "
+                          "Display P3"),
+        "mode": F("string", "rgb", "rgb, or spectral: colours as sampled spectra", ("rgb", "spectral")),
         **_MODEL_FLAGS,
+        "spectral": {
+            "start": F("number", 360.0, "First wavelength, nm"),
+            "end": F("number", 780.0, "Last wavelength, nm"),
+            "step": F("number", 5.0, "Wavelength step, nm"),
+            "observer": F("string", "CIE 1931 2°", "CIE 1931 2° or CIE 1964 10°"),
+            "upsampling": F("string", "Jakob 2019", "RGB reflectance upsampling", ("Jakob 2019", "Mallett 2019")),
+            "adaptation": F("string", "Bradford", "Chromatic adaptation to the working space's white",
+                            ("Bradford", "CAT02")),
+            "white": F("colour", None, "Scene white that RGB (1, 1, 1) lights stand for (default: the "
+                       "working space's white)"),
+        },
     },
     "camera": {
         "type": F("string", "perspective", "perspective or orthographic", ("perspective", "orthographic")),
@@ -171,9 +199,9 @@ SCHEMA: dict[str, Any] = {
     },
     "material": {
         "preset": F("string", None, "Start from a classic OpenGL material", tuple(GL_MATERIALS)),
-        "ambient": F("colour", None, "R_a (default 0.2 or the preset's)"),
-        "diffuse": F("colour", None, "R_d (default 0.8 or the preset's)"),
-        "specular": F("colour", None, "R_s (default 0 or the preset's)"),
+        "ambient": F("colour", None, "R_a (default 0.2 or the preset's)", role="reflectance"),
+        "diffuse": F("colour", None, "R_d (default 0.8 or the preset's)", role="reflectance"),
+        "specular": F("colour", None, "R_s (default 0 or the preset's)", role="reflectance"),
         "emission": F("colour", None, "E (default 0 or the preset's)"),
         "shininess": F("number", None, "σ ≥ 0 (default 0 or the preset's)"),
     },
@@ -243,6 +271,21 @@ class RenderSettings:
     model: LightModel
     background: tuple[float, float, float]
     colour_space: str
+    mode: str = "rgb"
+
+
+@dataclass(frozen=True)
+class SpectralScene:
+    """The spectral side of a ``mode = "spectral"`` scene, parallel to `Scene`'s RGB stand-ins.
+
+    ``materials`` and ``lights`` have the order of `Scene.materials` and `Scene.lights`; ``global_ambient`` is
+    a `Spectrum` or triple; ``colorimetry`` holds the grid, observer, working space, white and upsampling.
+    """
+
+    colorimetry: Colorimetry
+    materials: tuple[SpectralMaterial, ...]
+    lights: tuple[SpectralLight, ...]
+    global_ambient: object
 
 
 @dataclass(frozen=True)
@@ -261,7 +304,9 @@ class Scene:
     """A validated scene.
 
     ``objects`` carry indices into ``materials`` (a tuple of (name, `Material`)); ``source`` is the scene
-    file (None for a dict) and ``sha256`` its hex digest (of the canonical dict for a dict).
+    file (None for a dict) and ``sha256`` its hex digest (of the canonical dict for a dict). Materials and
+    lights are in RGB; where the file gives spectra they are the spectra's working-space colours (the naive RGB
+    render), and in spectral mode ``spectral`` holds the spectra themselves.
     """
 
     render: RenderSettings
@@ -272,6 +317,7 @@ class Scene:
     output: OutputSettings
     source: Path | None
     sha256: str
+    spectral: SpectralScene | None = None
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -284,9 +330,28 @@ class _Context:
     def __init__(self, label: str, folder: Path) -> None:
         self.label = label
         self.folder = folder
+        self.colorimetry = Colorimetry()
+        self.spectral = False
 
     def error(self, key: str, message: str) -> SceneError:
         return SceneError(f"{self.label}: {key}: {message}" if key else f"{self.label}: {message}")
+
+    def colour(self, value: object, role: str, where: str) -> object:
+        """A parsed colour as a triple or `Spectrum`; in spectral mode a triple is also checked to upsample."""
+        try:
+            resolved = resolve_colour(value, role, self.colorimetry.grid, self.folder)
+            if self.spectral and not isinstance(resolved, Spectrum):
+                if role == "reflectance":
+                    self.colorimetry.reflectance_from_RGB(resolved)
+                else:
+                    self.colorimetry.light_from_RGB(resolved)
+        except (TypeError, ValueError) as error:
+            raise self.error(where, str(error)) from None
+        return resolved
+
+    def rgb(self, value: object, role: str) -> tuple[float, float, float]:
+        """The working-space triple of a resolved colour (the naive RGB stand-in of a spectrum)."""
+        return rgb_of(value, self.colorimetry, role)
 
 
 def _suggest(key: str, valid) -> str:
@@ -304,6 +369,8 @@ def _read_table(table: object, fields: Mapping[str, Field], path: str, context: 
     values: dict[str, Any] = {}
     for key, field in fields.items():
         if isinstance(field, Mapping):
+            if key in table and not isinstance(table[key], Mapping):
+                raise context.error(_join(path, key), f"expected a table, got {table[key]!r}")
             continue
         where = _join(path, key)
         if key not in table:
@@ -342,13 +409,44 @@ def _build(factory: Callable[..., Any], where: str, context: _Context, **kwargs:
         raise context.error(where, message) from None
 
 
-def _render_settings(raw: object, context: _Context) -> RenderSettings:
-    values = _read_table(raw if raw is not None else {}, SCHEMA["render"], "render", context)
+def _render_settings(raw: object, context: _Context) -> tuple[RenderSettings, object]:
+    """[render]; also sets up ``context``'s colorimetry. Returns the settings and the global ambient as
+    given (a triple or `Spectrum`, or None for the preset's)."""
+    raw = {} if raw is None else raw
+    values = _read_table(raw, SCHEMA["render"], "render", context)
+    _colorimetry(raw.get("spectral", {}), values, context)
+    context.spectral = values["mode"] == "spectral"
+    background = context.colour(values["background"], "light", "render.background")
+    global_ambient = values["global_ambient"]
+    if global_ambient is not None:
+        global_ambient = context.colour(global_ambient, "light", "render.global_ambient")
     preset = LightModel.slides if values["model"] == "slides" else LightModel.opengl
     flags = {key: values[key] for key in _MODEL_FLAGS if values[key] is not None}
+    if global_ambient is not None:
+        flags["global_ambient"] = context.rgb(global_ambient, "light")
     model = _build(preset, "render", context, **flags)
-    return RenderSettings(values["width"], values["height"], values["samples"], values["model"], model,
-                          values["background"], values["colour_space"])
+    settings = RenderSettings(values["width"], values["height"], values["samples"], values["model"], model,
+                              context.rgb(background, "light"), context.colorimetry.space.name, values["mode"])
+    return settings, global_ambient
+
+
+def _colorimetry(raw: object, render: dict[str, Any], context: _Context) -> None:
+    """[render.spectral] and render.colour_space → ``context.colorimetry``."""
+    values = _read_table(raw, SCHEMA["render"]["spectral"], "render.spectral", context)
+    try:
+        space = working_space(render["colour_space"])
+    except ValueError as error:
+        raise context.error("render.colour_space", str(error)) from None
+    grid = _build(SpectralGrid, "render.spectral", context, start=values["start"], end=values["end"],
+                  step=values["step"], observer=values["observer"])
+    white = None
+    if values["white"] is not None:
+        white = resolve_colour(values["white"], "light", grid, context.folder) if isinstance(
+            values["white"], SpectrumSpec) else None
+        if white is None:
+            raise context.error("render.spectral.white", f"expected a spectrum, got {raw['white']!r}")
+    context.colorimetry = _build(Colorimetry, "render.spectral", context, grid=grid, space=space,
+                                 adaptation=values["adaptation"], upsampling=values["upsampling"], white=white)
 
 
 def _camera(raw: object, context: _Context):
@@ -361,19 +459,30 @@ def _camera(raw: object, context: _Context):
     return _build(OrthographicCamera, "camera", context, **common, height=values["height"])
 
 
-def _materials(raw: object, context: _Context) -> tuple[tuple[str, Material], ...]:
+_MATERIAL_TERMS = (("ambient", "reflectance"), ("diffuse", "reflectance"), ("specular", "reflectance"),
+                   ("emission", "light"))
+
+
+def _materials(raw: object, context: _Context) -> tuple[tuple[tuple[str, Material], ...], tuple]:
+    """[materials.NAME] → ((name, RGB `Material`), …) and the parallel `SpectralMaterial`s."""
     if raw is None:
         raw = {}
     if not isinstance(raw, Mapping):
         raise context.error("materials", f"expected a table of [materials.NAME] tables, got {raw!r}")
-    materials = []
+    materials, spectral = [], []
     for name, table in raw.items():
         where = f"materials.{name}"
         values = _read_table(table, SCHEMA["material"], where, context)
-        base = GL_MATERIALS[values.pop("preset")] if values["preset"] is not None else Material()
-        changes = {key: value for key, value in values.items() if key != "preset" and value is not None}
-        materials.append((name, _build(base.replace, where, context, **changes)))
-    return tuple(materials)
+        base = GL_MATERIALS[values["preset"]] if values["preset"] is not None else Material()
+        terms = {}
+        for term, role in _MATERIAL_TERMS:
+            given = values[term]
+            terms[term] = getattr(base, term) if given is None else context.colour(given, role, f"{where}.{term}")
+        shininess = base.shininess if values["shininess"] is None else values["shininess"]
+        rgb = {term: context.rgb(terms[term], role) for term, role in _MATERIAL_TERMS}
+        materials.append((name, _build(Material, where, context, **rgb, shininess=shininess)))
+        spectral.append(SpectralMaterial(**terms, shininess=shininess))
+    return tuple(materials), tuple(spectral)
 
 
 _LIGHT_FACTORIES: dict[str, Callable[..., Any]] = {
@@ -403,15 +512,42 @@ def _typed_entries(raw: object, section: str, context: _Context):
         yield index, where, kind, table
 
 
-def _lights(raw: object, context: _Context) -> tuple[Any, ...]:
-    lights = []
+_LIGHT_COLOURS = ("colour", "ambient", "diffuse", "specular")
+
+
+def _lights(raw: object, context: _Context) -> tuple[tuple[Any, ...], tuple[SpectralLight, ...]]:
+    """[[lights]] → RGB light objects and the parallel `SpectralLight`s."""
+    lights, spectral = [], []
     for _, where, kind, table in _typed_entries(raw, "lights", context):
         values = _read_table(table, SCHEMA["lights"][kind], where, context)
         del values["type"]
         if kind == "gl":
             values = {key: value for key, value in values.items() if value is not None}
-        lights.append(_build(_LIGHT_FACTORIES[kind], where, context, **values))
-    return tuple(lights)
+        given = {key: context.colour(values[key], "light", f"{where}.{key}")
+                 for key in _LIGHT_COLOURS if key in values}
+        rgb = {key: context.rgb(value, "light") for key, value in given.items()}
+        light = _build(_LIGHT_FACTORIES[kind], where, context, **{**values, **rgb})
+        lights.append(light)
+        spectral.append(_spectral_light(light, given, rgb, kind))
+    return tuple(lights), tuple(spectral)
+
+
+def _spectral_light(light, given: dict[str, object], rgb: dict[str, object], kind: str) -> SpectralLight:
+    """The spectral counterpart of ``light``. A ``gl`` light may have scaled its colours (the constant spot
+    factor of a w = 0 light); the spectra get the same factor."""
+    if isinstance(light, AmbientLight):
+        return SpectralLight(light, ambient=given["colour"])
+    terms = {}
+    for key in ("ambient", "diffuse", "specular"):
+        if key not in given:
+            continue
+        value = given[key]
+        if isinstance(value, Spectrum) and kind == "gl":
+            reference = max(rgb[key], key=abs)
+            factor = max(getattr(light, key), key=abs) / reference if reference else 1.0
+            value = value.scaled(factor)
+        terms[key] = value
+    return SpectralLight(light, **terms)
 
 
 def _objects(raw: object, materials: tuple[tuple[str, Material], ...], context: _Context) -> tuple[Any, ...]:
@@ -481,15 +617,19 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     for key in data:
         if key not in _TOP_LEVEL:
             raise context.error(key, f"unknown section{_suggest(key, _TOP_LEVEL)}")
-    render = _render_settings(data.get("render"), context)
+    render, global_ambient = _render_settings(data.get("render"), context)
     camera = _camera(data.get("camera"), context)
-    materials = _materials(data.get("materials"), context)
-    lights = _lights(data.get("lights"), context)
+    materials, spectral_materials = _materials(data.get("materials"), context)
+    lights, spectral_lights = _lights(data.get("lights"), context)
     objects = _objects(data.get("objects"), materials, context)
     output = _output(data.get("output"), context)
     if sha256 is None:
         sha256 = hashlib.sha256(repr(sorted(data.items(), key=lambda kv: kv[0])).encode()).hexdigest()
-    return Scene(render, camera, materials, lights, objects, output, source, sha256)
+    spectral = None
+    if render.mode == "spectral":
+        ambient = global_ambient if global_ambient is not None else render.model.global_ambient
+        spectral = SpectralScene(context.colorimetry, spectral_materials, spectral_lights, ambient)
+    return Scene(render, camera, materials, lights, objects, output, source, sha256, spectral)
 
 
 def load_scene(path: str | Path) -> Scene:

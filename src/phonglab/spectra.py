@@ -72,6 +72,7 @@ __all__ = [
     "constant",
     "ILLUMINANT_NAMES",
     "REFLECTANCE_NAMES",
+    "rgb_of",
     "RGB_TO_SPECTRUM_METHODS",
     "Colorimetry",
     "SpectralMaterial",
@@ -950,7 +951,9 @@ def spectral_inputs(
     )
 
 
-def _rgb_of(term: object, colorimetry: Colorimetry, role: str) -> tuple[float, float, float]:
+def rgb_of(term: object, colorimetry: Colorimetry, role: str) -> tuple[float, float, float]:
+    """The working-space colour of a term: an RGB triple as is; a spectrum integrated on the grid (a
+    ``"reflectance"`` under the scene white, a ``"light"`` on a white reflector)."""
     if not isinstance(term, Spectrum):
         return term  # type: ignore[return-value]
     values = colorimetry.grid.sample(term).values
@@ -961,10 +964,10 @@ def _rgb_of(term: object, colorimetry: Colorimetry, role: str) -> tuple[float, f
 
 def _rgb_material(material: SpectralMaterial, colorimetry: Colorimetry) -> Material:
     return Material(
-        ambient=_rgb_of(material.ambient, colorimetry, "reflectance"),
-        diffuse=_rgb_of(material.diffuse, colorimetry, "reflectance"),
-        specular=_rgb_of(material.specular, colorimetry, "reflectance"),
-        emission=_rgb_of(material.emission, colorimetry, "light"),
+        ambient=rgb_of(material.ambient, colorimetry, "reflectance"),
+        diffuse=rgb_of(material.diffuse, colorimetry, "reflectance"),
+        specular=rgb_of(material.specular, colorimetry, "reflectance"),
+        emission=rgb_of(material.emission, colorimetry, "light"),
         shininess=material.shininess,
     )
 
@@ -972,5 +975,5 @@ def _rgb_material(material: SpectralMaterial, colorimetry: Colorimetry) -> Mater
 def _rgb_light(spectral: SpectralLight, colorimetry: Colorimetry):
     light = spectral.light
     if isinstance(light, AmbientLight):
-        return light.replace(colour=_rgb_of(spectral.ambient, colorimetry, "light"))
-    return light.replace(**{t: _rgb_of(getattr(spectral, t), colorimetry, "light") for t in ("ambient", "diffuse", "specular")})
+        return light.replace(colour=rgb_of(spectral.ambient, colorimetry, "light"))
+    return light.replace(**{t: rgb_of(getattr(spectral, t), colorimetry, "light") for t in ("ambient", "diffuse", "specular")})
