@@ -68,11 +68,42 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--bits", type=int, choices=(8, 16), help="override output.png.bits")
     render.add_argument("--half", action="store_true", help="write a half-float EXR (output.exr.half)")
     render.add_argument("--name", help="override output.name (base name of the files)")
+    _display_options(render, default=None)
     render.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
 
     commands.add_parser("schema", help="print the scene file format as a JSON Schema",
                         description="Print the scene file format as a JSON Schema (draft 2020-12) for editors.")
+    commands.add_parser("displays", help="list the display transforms (--display NAME)",
+                        description="List the display transforms, one line each.")
+
+    compare = commands.add_parser(
+        "compare",
+        help="what clamping to [0, 1] does to a render, or how wrong RGB multiplication is (--rgb-vs-spectral)",
+        description="For an EXR or a scene (rendered first): write OUTDIR/report.json, report.md, contact.png "
+        "(clip | display | overshoot heatmap | clip mask) and clipped.exr; for a scene also the clamped-vs-"
+        "unclamped supersampling difference. With --rgb-vs-spectral (a spectral scene): rgb.exr, spectral.exr, "
+        "delta_e.png (with a colour bar) and delta_e.json.",
+    )
+    compare.add_argument("input", type=Path, help="a render (.exr) or a scene file (.toml)")
+    compare.add_argument("-o", "--output", type=Path, default=Path("compare"), metavar="OUTDIR",
+                         help="output folder, created if needed (default: ./compare)")
+    compare.add_argument("--rgb-vs-spectral", action="store_true",
+                         help="render a spectral scene in RGB and in spectral mode and map their ΔE2000")
+    compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
+    _display_options(compare, default="reinhard")
     return parser
+
+
+def _display_options(parser: argparse.ArgumentParser, default: str | None) -> None:
+    shown = f" (default: {default})" if default else " (overrides output.display; default clip)"
+    parser.add_argument("--display", metavar="NAME", default=default,
+                        help=f"display transform, see 'phonglab displays'{shown}")
+    parser.add_argument("--encoding", choices=("srgb", "gamma2.2", "display-p3"),
+                        help="output encoding (default srgb: the piecewise sRGB curve)")
+    parser.add_argument("--dither-seed", type=int, metavar="N", help="seeded dither before quantisation")
+    parser.add_argument("--ocio-config", metavar="PATH", help="OpenColorIO config for --display aces/ocio")
+    parser.add_argument("--ocio-display", metavar="NAME", help="OpenColorIO display")
+    parser.add_argument("--ocio-view", metavar="NAME", help="OpenColorIO view")
 
 
 def _scene_with_overrides(args: argparse.Namespace):
@@ -84,6 +115,9 @@ def _scene_with_overrides(args: argparse.Namespace):
         ("render", "width"): args.width, ("render", "height"): args.height, ("render", "samples"): args.samples,
         ("render", "model"): args.model, ("render", "clamp"): args.clamp,
         ("output", "exposure"): args.exposure, ("output", "name"): args.name,
+        ("output", "display"): args.display, ("output", "encoding"): args.encoding,
+        ("output", "dither_seed"): args.dither_seed, ("output", "ocio_config"): args.ocio_config,
+        ("output", "ocio_display"): args.ocio_display, ("output", "ocio_view"): args.ocio_view,
     }
     nested = {("output", "png", "bits"): args.bits, ("output", "exr", "half"): True if args.half else None}
     if all(v is None for v in (*overrides.values(), *nested.values())):
@@ -131,7 +165,56 @@ def _schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"render": _render, "schema": _schema}
+def _displays(args: argparse.Namespace) -> int:
+    from .display import list_displays
+
+    names = list_displays()
+    width = max(map(len, names))
+    for name, description in names.items():
+        print(f"{name:<{width}}  {description}")
+    return EXIT_OK
+
+
+def _display_params(args: argparse.Namespace) -> dict[str, object]:
+    params = {"ocio_config": args.ocio_config, "ocio_display": args.ocio_display, "ocio_view": args.ocio_view}
+    return {key: value for key, value in params.items() if value is not None}
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from .compare import read_render, write_compare
+
+    encoding = args.encoding or "srgb"
+    if args.input.suffix.lower() == ".exr":
+        if args.rgb_vs_spectral:
+            raise ValueError(f"{args.input.name}: --rgb-vs-spectral needs a scene file, not a render")
+        rgb, space = read_render(args.input)
+        samples, provenance = None, {"source": args.input.name}
+    else:
+        scene = _scene_with_overrides(argparse.Namespace(**{**vars(args), **_NO_RENDER_OVERRIDES,
+                                                             "scene": args.input}))
+        if args.rgb_vs_spectral:
+            from .compare_spectral import write_rgb_vs_spectral
+
+            paths = write_rgb_vs_spectral(scene, args.output)
+            print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+            return EXIT_OK
+        from .output import provenance as scene_provenance
+        from .render import render
+
+        result = render(scene, keep_samples=True, progress=_Progress("rendering", True))
+        rgb, space, samples = result.rgb, scene.render.colour_space, result.samples
+        provenance = scene_provenance(scene)
+    paths = write_compare(args.output, rgb, args.display, ev=args.exposure, working_space=space,
+                          encoding=encoding, samples=samples, provenance=provenance, **_display_params(args))
+    print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    return EXIT_OK
+
+
+_NO_RENDER_OVERRIDES = {key: None for key in ("width", "height", "samples", "model", "clamp", "bits", "name",
+                                               "display", "encoding", "dither_seed", "ocio_config",
+                                               "ocio_display", "ocio_view", "exposure")} | {"half": False}
+
+_COMMANDS = {"render": _render, "schema": _schema, "displays": _displays, "compare": _compare}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -34,6 +34,7 @@ __all__ = [
     "mask_legend",
     "overshoot_heatmap",
     "scale_factor",
+    "scale_legend",
     "stops_legend",
 ]
 
@@ -172,17 +173,26 @@ def stops_legend(width: int, max_stops: float) -> NDArray[np.uint8]:
         A 10-pixel bar, integer-stop tick labels and the caption
         "stops above 1.0".
     """
+    return scale_legend(width, max_stops, "stops above 1.0")
+
+
+def scale_legend(width: int, maximum: float, caption: str) -> NDArray[np.uint8]:
+    """Colour bar for :func:`false_colour` of values in [0, ``maximum``], with integer ticks and a caption.
+
+    Returns
+    -------
+    numpy.ndarray, shape (LEGEND_HEIGHT, max(width, 40), 3), uint8
+    """
     width = max(int(width), 40)
     legend = _blank(LEGEND_HEIGHT, width)
     legend[2:12, :] = false_colour(np.linspace(0.0, 1.0, width))[np.newaxis]
-    ticks = _stop_ticks(max_stops, width)
-    for stop in ticks:
-        x = int(round(stop / max_stops * (width - 1)))
+    for tick in _stop_ticks(maximum, width):
+        x = int(round(tick / maximum * (width - 1)))
         legend[12:15, max(x - 0, 0):x + 1] = FOREGROUND
-        text = f"{stop:g}"
+        text = f"{tick:g}"
         left = min(max(x - _text_width(text) // 2, 0), width - _text_width(text))
         legend = _draw_text(legend, (left, 12), text)
-    return _draw_text(legend, (0, 27), "stops above 1.0")
+    return _draw_text(legend, (0, 27), caption)
 
 
 def _stop_ticks(max_stops: float, width: int) -> list[float]:

@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .colourspaces import matrix_RGB_to_RGB, working_space
-from .display import display_clip, quantize
+from .colourspaces import working_space
+from .display import quantize, to_display
 from .exr import write_exr
 from .png import write_png
 from .render import RenderResult
-from .scene import Scene
+from .scene import OutputSettings, Scene
 
 __all__ = ["provenance", "write_outputs", "output_paths"]
 
@@ -48,10 +48,11 @@ def output_paths(scene: Scene, outdir: Path) -> tuple[Path, Path]:
 
 
 def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tuple[Path, Path]:
-    """Write ``result`` as EXR (with the AOV layers it has) and PNG (the GL look: exposure, clamp, sRGB).
+    """Write ``result`` as EXR (with the AOV layers it has) and PNG (through the scene's display transform;
+    by default the GL look: exposure, clamp, sRGB).
 
-    The EXR is in the working space (its ``chromaticities`` and ``colourSpace`` say which); the PNG converts
-    it to Rec.709 primaries (Bradford adaptation where the whites differ) before the clamp and the encoding.
+    The EXR is in the working space (its ``chromaticities`` and ``colourSpace`` say which); the display
+    transform converts to the display's primaries (Bradford adaptation where the whites differ).
 
     Returns the two paths. ``outdir`` is created if needed.
     """
@@ -61,12 +62,20 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    display_rgb = result.rgb @ matrix_RGB_to_RGB(space, "sRGB").T.astype(np.float32)
-    code_values = quantize(display_clip(display_rgb, settings.exposure), settings.png_bits)
+    code_values = display_code_values(result.rgb, settings, space.name)
     layers = {name: (np.asarray(array), _RGB_LAYERS[name]) for name, array in result.aovs.items()}
     write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
               chromaticities=space.chromaticities, colour_space=space.exr_name, attributes=attributes,
               layers=layers or None)
-    png_text = dict(attributes, exposure_ev=f"{settings.exposure:g}", display="clip")
-    write_png(png_path, code_values, text=png_text)
+    png_text = dict(attributes, exposure_ev=f"{settings.exposure:g}", display=settings.display,
+                    encoding=settings.encoding)
+    write_png(png_path, code_values, text=png_text, encoding=settings.encoding)
     return exr_path, png_path
+
+
+def display_code_values(rgb: np.ndarray, settings: OutputSettings, working_space_name: str) -> np.ndarray:
+    """(H, W, 3) scene-linear working-space RGB → PNG code values (uint8/uint16) through the display
+    transform, encoding, optional seeded dither and quantisation that ``settings`` name."""
+    encoded = to_display(rgb, settings.display, ev=settings.exposure, working_space=working_space_name,
+                         encoding=settings.encoding, **dict(settings.display_options))
+    return quantize(encoded, settings.png_bits, dither_seed=settings.dither_seed)

@@ -86,13 +86,28 @@ def _text_chunk(key: str, value: str) -> tuple[bytes, bytes]:
         return b"iTXt", keyword + b"\0\0\0\0\0" + value.encode("utf-8")
 
 
-def _colour_chunks() -> list[tuple[bytes, bytes]]:
-    """Return the ``sRGB``, ``gAMA`` and ``cHRM`` chunks."""
-    return [
-        (b"sRGB", bytes([SRGB_RENDERING_INTENT])),
-        (b"gAMA", struct.pack(">I", SRGB_GAMA)),
-        (b"cHRM", struct.pack(">8I", *SRGB_CHRM)),
-    ]
+P3_D65_CHRM = (31270, 32900, 68000, 32000, 26500, 69000, 15000, 6000)
+"""cHRM of Display P3 (P3 primaries, D65 white), in units of 1e-5."""
+
+ENCODING_TAGS = ("srgb", "gamma2.2", "display-p3")
+"""The encodings `write_png` can tag."""
+
+
+def _colour_chunks(encoding: str = "srgb") -> list[tuple[bytes, bytes]]:
+    """The colour chunks for ``encoding``: ``sRGB`` + ``gAMA`` + ``cHRM`` for the piecewise sRGB curve; for a
+    pure 2.2 power only ``gAMA`` (1/2.2) and Rec.709 ``cHRM``; for Display P3 (sRGB curve, P3-D65 primaries)
+    ``gAMA`` (the curve's 1/2.2 approximation, PNG has no exact tag without an ICC profile) and P3 ``cHRM``."""
+    if encoding == "srgb":
+        return [
+            (b"sRGB", bytes([SRGB_RENDERING_INTENT])),
+            (b"gAMA", struct.pack(">I", SRGB_GAMA)),
+            (b"cHRM", struct.pack(">8I", *SRGB_CHRM)),
+        ]
+    if encoding == "gamma2.2":
+        return [(b"gAMA", struct.pack(">I", SRGB_GAMA)), (b"cHRM", struct.pack(">8I", *SRGB_CHRM))]
+    if encoding == "display-p3":
+        return [(b"gAMA", struct.pack(">I", SRGB_GAMA)), (b"cHRM", struct.pack(">8I", *P3_D65_CHRM))]
+    raise ValueError(f"encoding: must be one of {', '.join(ENCODING_TAGS)}, got {encoding!r}")
 
 
 def _encode_plain(array: NDArray, bits: int) -> bytes:
@@ -122,8 +137,9 @@ def write_png(
     encoded_uint: ArrayLike,
     *,
     text: Mapping[str, str] | None = None,
+    encoding: str = "srgb",
 ) -> Path:
-    """Write display-encoded code values as an sRGB-tagged RGB PNG.
+    """Write display-encoded code values as an RGB PNG tagged with their encoding (sRGB by default).
 
     Parameters
     ----------
@@ -136,6 +152,8 @@ def write_png(
         Provenance, one text chunk per item: ``tEXt`` where the value is
         Latin-1, ``iTXt`` (UTF-8) otherwise. Keywords are 1-79 Latin-1
         characters.
+    encoding : {"srgb", "gamma2.2", "display-p3"}, optional
+        How the code values are encoded, for the colour chunks (see `_colour_chunks`).
 
     Returns
     -------
@@ -150,7 +168,7 @@ def write_png(
         If the dtype is not uint8/uint16 or a text key or value is not a str.
     """
     array, bits = _check_image(encoded_uint)
-    extra = _colour_chunks() + [_text_chunk(k, v) for k, v in (text or {}).items()]
+    extra = _colour_chunks(encoding) + [_text_chunk(k, v) for k, v in (text or {}).items()]
     chunks = pypng.Reader(bytes=_encode_plain(array, bits)).chunks()
     tagged = _insert_before_idat(chunks, extra)
     with atomic_output(path) as tmp, open(tmp, "wb") as stream:

@@ -21,6 +21,7 @@ from .camera import OrthographicCamera, PerspectiveCamera
 from .geometry import Box, Mesh, Plane, Sphere, Transform, load_mesh
 from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, light_from_gl
 from .colourspaces import working_space
+from .display import DISPLAYS, ENCODINGS
 from .materials import GL_MATERIALS, Material
 from .model import CLAMP_MODES, SPECULAR_MODELS, LightModel
 from .scene_colours import SpectrumSpec, parse_colour, resolve_colour
@@ -243,6 +244,17 @@ SCHEMA: dict[str, Any] = {
     "output": {
         "name": F("string", "render", "Base name of the output files"),
         "exposure": F("number", 0.0, "Exposure of the PNG in EV (stops)"),
+        "display": F("string", "clip", "Display transform of the PNG (phonglab displays lists them)",
+                     tuple(DISPLAYS)),
+        "encoding": F("string", "srgb", "PNG encoding: srgb (piecewise sRGB curve), gamma2.2, display-p3",
+                      tuple(ENCODINGS)),
+        "dither_seed": F("integer", None, "Seeded dither before quantisation (same seed, same bytes)",
+                         minimum=0),
+        "white": F("number", None, "reinhard: luminance shown as white (default: the picture's maximum)"),
+        "ocio_config": F("string", None, "OpenColorIO config for the aces and ocio displays "
+                         "(default ocio://cg-config-latest)"),
+        "ocio_display": F("string", None, "OpenColorIO display"),
+        "ocio_view": F("string", None, "OpenColorIO view"),
         "exr": {"half": F("boolean", False, "Write half floats (values beyond ±65504 are clamped)"),
                 "compression": F("string", "zip", "OpenEXR compression",
                                  ("none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"))},
@@ -290,13 +302,18 @@ class SpectralScene:
 
 @dataclass(frozen=True)
 class OutputSettings:
-    """``[output]``: file base name, EXR options, PNG bit depth and exposure (EV)."""
+    """``[output]``: file base name, EXR options, PNG bit depth, exposure (EV), display transform, encoding,
+    dither seed, and the display's own options (``white``, ``ocio_config``, ``ocio_display``, ``ocio_view``)."""
 
     name: str
     exr_half: bool
     exr_compression: str
     png_bits: int
     exposure: float
+    display: str = "clip"
+    encoding: str = "srgb"
+    dither_seed: int | None = None
+    display_options: tuple[tuple[str, object], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -595,7 +612,12 @@ def _output(raw: object, context: _Context) -> OutputSettings:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name):
         raise context.error("output.name", f"must be a plain file name (letters, digits, . _ -), got {name!r}")
     exposure = png["exposure"] if png["exposure"] is not None else values["exposure"]
-    return OutputSettings(name, exr["half"], exr["compression"], png["bits"], exposure)
+    options = tuple((key, values[key]) for key in _DISPLAY_OPTIONS if values[key] is not None)
+    return OutputSettings(name, exr["half"], exr["compression"], png["bits"], exposure, values["display"],
+                          values["encoding"], values["dither_seed"], options)
+
+
+_DISPLAY_OPTIONS = ("white", "ocio_config", "ocio_display", "ocio_view")
 
 
 def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: Path | None = None,
