@@ -203,3 +203,69 @@ def test_missing_scene_file(tmp_path, capsys):
     assert main(["render", str(tmp_path / "absent.toml"), "-o", str(tmp_path / "out")]) == 2
     assert "absent.toml: no such scene file" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+class TestDisplayAndCompareCommands:
+    def test_displays_lists_every_display(self, capsys):
+        from phonglab.display import DISPLAYS
+
+        assert main(["displays"]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        assert [line.split()[0] for line in lines] == list(DISPLAYS)
+
+    def test_render_with_a_display_and_dither(self, scene_file, tmp_path):
+        for run in ("a", "b"):
+            assert main(["render", str(scene_file), "-o", str(tmp_path / run), "--display", "reinhard",
+                         "--dither-seed", "7", "-q"]) == 0
+        first, second = ((tmp_path / run / "tiny.png").read_bytes() for run in ("a", "b"))
+        assert first == second
+        image, _, texts, _ = read_png(tmp_path / "a" / "tiny.png")
+        assert texts["display"] == "reinhard"
+        assert main(["render", str(scene_file), "-o", str(tmp_path / "c"), "-q"]) == 0
+        clipped, *_ = read_png(tmp_path / "c" / "tiny.png")
+        assert not np.array_equal(image, clipped)
+
+    def test_compare_a_render(self, scene_file, tmp_path):
+        assert main(["render", str(scene_file), "-o", str(tmp_path), "-q"]) == 0
+        out = tmp_path / "report"
+        assert main(["compare", str(tmp_path / "tiny.exr"), "-o", str(out)]) == 0
+        report = json.loads((out / "report.json").read_text())
+        assert report["clipped"]["fraction_any"] > 0  # the emissive sphere
+        assert {p.name for p in out.iterdir()} == {"report.json", "report.md", "contact.png", "clipped.exr"}
+
+    def test_compare_a_scene_includes_supersampling(self, scene_file, tmp_path):
+        assert main(["compare", str(scene_file), "-o", str(tmp_path), "--display", "pbr-neutral"]) == 0
+        report = json.loads((tmp_path / "report.json").read_text())
+        assert "supersampling" in report and report["settings"]["display"] == "pbr-neutral"
+
+    def test_rgb_vs_spectral(self, tmp_path):
+        path = tmp_path / "spectral.toml"
+        path.write_text(SCENE.replace("[render]\n", '[render]\nmode = "spectral"\n').replace(
+            "diffuse = [2, 2, 2]", 'diffuse = {illuminant = "A", intensity = 2}'))
+        assert main(["compare", "--rgb-vs-spectral", str(path), "-o", str(tmp_path / "cmp")]) == 0
+        stats = json.loads((tmp_path / "cmp" / "delta_e.json").read_text())["delta_e2000"]
+        assert 0 < stats["mean"] <= stats["p95"] <= stats["max"]
+        image, *_ = read_png(tmp_path / "cmp" / "delta_e.png")
+        assert image.shape[1] > 3 * 40
+
+
+def test_bad_compare_inputs_exit_2_without_output(tmp_path):
+    import OpenEXR as exr
+
+    nan = np.zeros((4, 4), np.float32)
+    nan[1, 1] = np.nan
+    exr.File({"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage},
+             {"R": nan, "G": nan, "B": nan}).write(str(tmp_path / "nan.exr"))
+    exr.File({"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage},
+             {"Y": np.zeros((4, 4), np.float32)}).write(str(tmp_path / "grey.exr"))
+    (tmp_path / "fake.exr").write_text("not an exr")
+    cases = [("missing.exr", ["--display", "clip"], "missing.exr"), ("fake.exr", [], "fake.exr"),
+             ("grey.exr", [], "grey.exr"), ("nan.exr", [], "1"),
+             ("fake.exr", ["--display", "nope"], "nope")]
+    for name, extra, needle in cases:
+        out = tmp_path / f"out-{name}"
+        result = subprocess.run([sys.executable, "-m", "phonglab", "compare", str(tmp_path / name), "-o", str(out),
+                                 *extra], capture_output=True, text=True)
+        assert result.returncode == 2, (name, result.stderr)
+        assert len(result.stderr.strip().splitlines()) == 1 and needle in result.stderr
+        assert "Traceback" not in result.stderr and not out.exists()

@@ -182,7 +182,10 @@ def _display_params(args: argparse.Namespace) -> dict[str, object]:
 
 def _compare(args: argparse.Namespace) -> int:
     from .compare import read_render, write_compare
+    from .display import DISPLAYS
 
+    if args.display not in DISPLAYS:
+        raise ValueError(f"--display: unknown display {args.display!r}; choose one of: {', '.join(DISPLAYS)}")
     encoding = args.encoding or "srgb"
     if args.input.suffix.lower() == ".exr":
         if args.rgb_vs_spectral:
