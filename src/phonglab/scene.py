@@ -115,6 +115,7 @@ KINDS: dict[str, Callable[[object], Any]] = {
     "integer": _integer,
     "boolean": _boolean,
     "string": _string,
+    "vec2": _vector(2),
     "vec3": _vector(3),
     "vec4": _vector(4),
     "colour": _colour,
@@ -126,6 +127,7 @@ _JSON_KINDS: dict[str, dict[str, Any]] = {
     "integer": {"type": "integer"},
     "boolean": {"type": "boolean"},
     "string": {"type": "string"},
+    "vec2": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
     "vec3": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
     "vec4": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4},
     "colour": {"oneOf": [
@@ -235,7 +237,7 @@ SCHEMA: dict[str, Any] = {
                    "radius": F("number", 1.0, "Radius > 0, object units")},
         "plane": {**_OBJECT_COMMON, "point": F("vec3", (0.0, 0.0, 0.0), "A point of the plane"),
                   "normal": F("vec3", (0.0, 1.0, 0.0), "Front-side normal"),
-                  "size": F("vec3", None, "Rectangle size (u, v, ignored); absent: infinite plane")},
+                  "size": F("vec2", None, "Rectangle size (along u, v); absent: infinite plane")},
         "box": {**_OBJECT_COMMON, "center": F("vec3", (0.0, 0.0, 0.0), "Centre, object units"),
                 "size": F("vec3", (1.0, 1.0, 1.0), "Edge lengths, object units")},
         "mesh": {**_OBJECT_COMMON, "path": F("string", REQUIRED, "OBJ/PLY/STL file, relative to the scene file"),
@@ -262,9 +264,6 @@ SCHEMA: dict[str, Any] = {
                 "exposure": F("number", None, "Exposure in EV (overrides output.exposure)")},
     },
 }
-SCHEMA["objects"]["plane"]["size"] = F("vec2", None, "Rectangle size (along u, v); absent: infinite plane")
-KINDS["vec2"] = _vector(2)
-_JSON_KINDS["vec2"] = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
 _TOP_LEVEL = ("render", "camera", "materials", "lights", "objects", "output")
 
 
