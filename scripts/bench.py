@@ -18,8 +18,9 @@ spectral
     Factorised spectral weights against a brute-force per-wavelength evaluation (81 samples, 380–780 nm at
     5 nm): time ratio and agreement.
 scaling
-    ``shade()`` over 0.25–8 Mpx (8 lights) and over 1–64 lights (1 Mpx); the exponent of a log-log least
-    squares fit of time against pixels·lights.
+    ``shade()`` over 0.25–8 Mpx (8 lights) and over 1–64 lights (1 Mpx), at the benchmark's thread count and
+    at one thread; the exponent of a log-log least squares fit of time against pixels·lights, and an affine fit
+    t = c + α·pixels + β·pixels·lights that separates the fixed per-pixel work α from the per-light work β.
 memory
     Peak resident memory of one ``shade()`` per size, each in a fresh subprocess: VmHWM (reset with
     /proc/self/clear_refs after the G-buffer is built) minus the resident size after imports and compilation.
@@ -27,8 +28,14 @@ end_to_end
     ``python -m phonglab render --width 1920 --height 1080 -o TMP`` of the default scene (EXR and PNG): cold
     (fresh ``NUMBA_CACHE_DIR``, compilation included) and warm.
 batch
-    Jobs per second with 1 and 2 workers (``phonglab batch``), where `phonglab.batch` exists and a jobs file is
-    given with ``--batch-jobs``.
+    Jobs per second of ``phonglab.batch.run()`` with 1 and 2 local workers (and 1 worker at 1 thread), each in
+    a fresh process, on a 12-job shininess × exposure sweep of the default scene at 480×270 (or the jobs file
+    given with ``--batch-jobs``); skipped where `phonglab.batch` does not exist.
+
+Timings are medians. Implementations compared with each other run in the same rounds, and every timed call
+starts after a short idle gap, so that the previous call's threads have stopped spinning. numba and llvmpipe
+get ``--threads`` threads each (``NUMBA_NUM_THREADS``, ``LP_NUM_THREADS``) and numpy's BLAS one; `phonglab
+render` and `phonglab batch` run under the environment the benchmark was started with.
 
 ``--smoke`` runs all of it at tiny sizes in seconds (the cold end-to-end run then reuses the normal numba
 cache). Without OSMesa the llvmpipe peer is skipped with a note, unless ``PHONGLAB_REQUIRE_MESA`` is set.
@@ -53,6 +60,8 @@ from pathlib import Path
 
 SCRIPTS = Path(__file__).resolve().parent
 SCHEMA_VERSION = 1
+USER_ENVIRONMENT = dict(os.environ)
+"""The environment the benchmark was started with: what `phonglab render` and `phonglab batch` run under."""
 SPECTRAL_GRID = (380.0, 780.0, 5.0)  # 81 samples
 GLOBAL_AMBIENT = (0.02, 0.02, 0.02)
 
@@ -107,6 +116,11 @@ def median(values) -> float:
     return float(statistics.median(values))
 
 
+GAP_S = 0.02
+"""Idle time before each timed call, so that the threads of the previous call (OpenMP workers spin for a while
+after a parallel region) have gone to sleep and do not compete with the next one."""
+
+
 def interleaved(calls: dict, repeats: dict | int, warm_up: bool = True) -> dict[str, list[float]]:
     """Time each callable ``repeats[name]`` times, one of each per round (after one untimed call each, unless
     the caller has warmed them up)."""
@@ -118,6 +132,7 @@ def interleaved(calls: dict, repeats: dict | int, warm_up: bool = True) -> dict[
     for round_ in range(max(counts.values(), default=0)):
         for name, call in calls.items():
             if round_ < counts[name]:
+                time.sleep(GAP_S)
                 start = time.perf_counter()
                 call()
                 times[name].append(time.perf_counter() - start)
@@ -212,7 +227,6 @@ def mesa_required() -> bool:
 
 
 def bench_peer(settings: dict) -> dict:
-    import numpy as np
     from _numpy_phong import shade_numpy
     from phonglab import shade
 
@@ -323,34 +337,61 @@ def bench_spectral(settings: dict) -> dict:
     }
 
 
+def affine_fit(points: list[dict]) -> dict:
+    """Least squares t = c + α·pixels + β·pixels·lights: the fixed per-pixel cost α and the cost β of one light
+    at one pixel, both in ns; ``alpha_in_lights`` = α/β says how many lights' work the fixed part is worth."""
+    import numpy as np
+
+    design = np.array([[1.0, p["pixels"], p["pixels"] * p["lights"]] for p in points])
+    times = np.array([p["median_s"] for p in points])
+    (c, alpha, beta), *_ = np.linalg.lstsq(design, times, rcond=None)
+    return {"constant_ms": float(c) * 1e3, "alpha_ns_per_pixel": float(alpha) * 1e9,
+            "beta_ns_per_pixel_light": float(beta) * 1e9, "alpha_in_lights": float(alpha / beta)}
+
+
 def bench_scaling(settings: dict) -> dict:
+    import numba
     from phonglab import shade
 
     repeats = settings["repeats"]
+    threads = numba.get_num_threads()
     points_out = []
 
     def measure(width: int, height: int, count: int, series: str) -> None:
         points, normals = gbuffer(width, height)
         lights, material, model = scene_objects(count)
         samples = interleaved({"shade": lambda: shade(points, normals, lights, material, model)}, repeats)["shade"]
-        points_out.append({"series": series, "width": width, "height": height, "pixels": width * height,
-                           "lights": count, "median_s": median(samples), "times_s": samples,
-                           "pixel_lights_per_s": width * height * count / median(samples)})
+        points_out.append({"series": series, "threads": numba.get_num_threads(), "width": width, "height": height,
+                           "pixels": width * height, "lights": count, "median_s": median(samples),
+                           "times_s": samples, "pixel_lights_per_s": width * height * count / median(samples)})
 
-    for megapixels in settings["megapixels"]:
-        measure(*size_for(megapixels), settings["lights_at"], "resolution")
-    for count in settings["light_counts"]:
-        measure(*size_for(settings["megapixels_at"]), count, "lights")
-    work = [p["pixels"] * p["lights"] for p in points_out]
-    exponent, prefactor = loglog_fit(work, [p["median_s"] for p in points_out])
+    # The series at the benchmark's thread count, then (a diagnostic: no barrier to wait at, so a core taken
+    # by another process costs only its share) at one thread.
+    for suffix, count in (("", threads), ("_1_thread", 1)):
+        if suffix and threads == 1:
+            continue
+        numba.set_num_threads(count)
+        try:
+            for megapixels in settings["megapixels"]:
+                measure(*size_for(megapixels), settings["lights_at"], "resolution" + suffix)
+            for lights in settings["light_counts"]:
+                measure(*size_for(settings["megapixels_at"]), lights, "lights" + suffix)
+        finally:
+            numba.set_num_threads(threads)
+    main = [p for p in points_out if p["threads"] == threads]
+    exponent, prefactor = loglog_fit([p["pixels"] * p["lights"] for p in main], [p["median_s"] for p in main])
     by_series = {}
-    for series, key in (("resolution", "pixels"), ("lights", "lights")):
+    for series in sorted({p["series"] for p in points_out}):
         chosen = [p for p in points_out if p["series"] == series]
-        b, _ = loglog_fit([p[key] for p in chosen], [p["median_s"] for p in chosen])
-        by_series[series] = b
-    return {"points": points_out, "exponent": exponent, "prefactor_s": prefactor,
-            "exponent_by_series": by_series, "repeats": repeats,
-            "resolution_series_lights": settings["lights_at"],
+        key = "pixels" if series.startswith("resolution") else "lights"
+        by_series[series], _ = loglog_fit([p[key] for p in chosen], [p["median_s"] for p in chosen])
+    one = [p for p in points_out if p["threads"] == 1]
+    return {"points": points_out, "threads": threads, "exponent": exponent, "prefactor_s": prefactor,
+            "exponent_by_series": by_series,
+            "exponent_1_thread": (loglog_fit([p["pixels"] * p["lights"] for p in one], [p["median_s"] for p in one])[0]
+                                  if one and threads != 1 else None),
+            "affine": affine_fit(main), "affine_1_thread": affine_fit(one) if one and threads != 1 else None,
+            "repeats": repeats, "resolution_series_lights": settings["lights_at"],
             "lights_series_size": list(size_for(settings["megapixels_at"]))}
 
 
@@ -435,7 +476,7 @@ _SUMMARY = re.compile(r"\(([^()]*), ([0-9.]+) s\)\s*$")
 
 def bench_end_to_end(settings: dict) -> dict:
     width, height = settings["width"], settings["height"]
-    env = os.environ.copy()
+    env = dict(USER_ENVIRONMENT)
     cache = tempfile.mkdtemp(prefix="phonglab-numba-") if settings["fresh_cache"] else None
     if cache is not None:
         env["NUMBA_CACHE_DIR"] = cache
@@ -495,7 +536,15 @@ def batch_child(jobs_file: str, outdir: str, workers: int, threads: int) -> dict
     result = batch.run(jobs_file, outdir, workers=workers, threads_per_worker=threads or None)
     wall = time.perf_counter() - start
     ran = [job for job in result.jobs if result.actions[job.name] == "run"]
-    return {"jobs": len(ran), "failed": len(result.failed), "run_s": wall}
+    timings = []
+    manifest = Path(outdir) / getattr(batch, "MANIFEST_NAME", "manifest.jsonl")
+    if manifest.exists():
+        for line in manifest.read_text(encoding="utf-8").splitlines():
+            record = json.loads(line)
+            if record.get("record") == "job" and isinstance(record.get("timings"), dict):
+                timings.append(record["timings"])
+    in_jobs = {key: sum(t.get(key, 0.0) for t in timings) for key in ("scene", "render", "encode", "write")}
+    return {"jobs": len(ran), "failed": len(result.failed), "run_s": wall, "summed_job_timings_s": in_jobs}
 
 
 def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
@@ -522,7 +571,7 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
             start = time.perf_counter()
             done = subprocess.run(
                 [sys.executable, str(Path(__file__).resolve()), "--batch-child", str(jobs_file), str(outdir),
-                 str(workers), str(threads)], capture_output=True, text=True, env=os.environ.copy())
+                 str(workers), str(threads)], capture_output=True, text=True, env=dict(USER_ENVIRONMENT))
             wall = time.perf_counter() - start
             if done.returncode != 0:
                 tail = done.stderr.strip().splitlines()[-1:] or [""]
@@ -534,8 +583,12 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
                        jobs_per_s=row["jobs"] / row["run_s"])
             rates[f"{workers}x{threads or 'default'}"] = row
     one, two = rates["1xdefault"], rates["2xdefault"]
+    work = {name: sum(row["summed_job_timings_s"].values()) for name, row in rates.items()}
     return {"skipped": None, "jobs": source, "runs": rates,
             "speedup_2_over_1": two["jobs_per_s"] / one["jobs_per_s"],
+            "start_up_s_1_worker": one["run_s"] - work["1xdefault"],
+            "steady_state_speedup_2_over_1": (work["1xdefault"] / (work["2xdefault"] / 2)
+                                              if work["2xdefault"] > 0 else None),
             "speedup_2_over_1_single_thread": two["jobs_per_s"] / rates["1x1"]["jobs_per_s"],
             "what": "jobs/s = jobs / wall time of phonglab.batch.run() in a fresh process, worker start-up "
                     "included; 'default' threads are batch's own (cores // workers)"}
@@ -625,14 +678,24 @@ def markdown(results: dict) -> str:
                      f"{peer['spectral_to_rgb']:.3f}.")
     lines.append("")
     scaling = results["scaling"]
+    series = scaling["exponent_by_series"]
+    affine = scaling["affine"]
     lines += ["## Scaling of `shade()`", "",
-              f"Fit over all points: time ∝ (pixels·lights)^**{scaling['exponent']:.3f}**; resolution series "
-              f"alone {scaling['exponent_by_series']['resolution']:.3f}, light series alone "
-              f"{scaling['exponent_by_series']['lights']:.3f}.", "",
-              "| series | size | Mpx | lights | median ms | M pixel·lights/s |", "|---|---|---:|---:|---:|---:|"]
+              f"Fit over the {scaling['threads']}-thread points: time ∝ (pixels·lights)^**{scaling['exponent']:.3f}**"
+              f"; exponent of each series alone: " + ", ".join(f"{k} {v:.3f}" for k, v in series.items()) + ".",
+              f"Affine fit t = c + α·pixels + β·pixels·lights ({scaling['threads']} threads): α = "
+              f"{affine['alpha_ns_per_pixel']:.1f} ns per pixel, β = {affine['beta_ns_per_pixel_light']:.2f} ns per "
+              f"pixel·light, c = {affine['constant_ms']:.1f} ms: the fixed per-pixel work is worth "
+              f"{affine['alpha_in_lights']:.1f} lights."]
+    if scaling.get("affine_1_thread"):
+        one = scaling["affine_1_thread"]
+        lines.append(f"At 1 thread: exponent {scaling['exponent_1_thread']:.3f}, α = {one['alpha_ns_per_pixel']:.1f} ns, "
+                     f"β = {one['beta_ns_per_pixel_light']:.2f} ns ({one['alpha_in_lights']:.1f} lights).")
+    lines += ["", "| series | threads | size | Mpx | lights | median ms | M pixel·lights/s |",
+              "|---|---:|---|---:|---:|---:|---:|"]
     for p in scaling["points"]:
-        lines.append(f"| {p['series']} | {p['width']}×{p['height']} | {p['pixels'] / 1e6:.2f} | {p['lights']} | "
-                     f"{_ms(p['median_s'])} | {p['pixel_lights_per_s'] / 1e6:,.0f} |")
+        lines.append(f"| {p['series']} | {p['threads']} | {p['width']}×{p['height']} | {p['pixels'] / 1e6:.2f} | "
+                     f"{p['lights']} | {_ms(p['median_s'])} | {p['pixel_lights_per_s'] / 1e6:,.0f} |")
     lines.append("")
     memory = results["memory"]
     lines += ["## Peak memory of one `shade()` (fresh process per size)", "",
@@ -659,12 +722,18 @@ def markdown(results: dict) -> str:
         lines.append(f"Skipped: {batch['skipped']}.")
     else:
         lines += [f"{batch['jobs']}; {batch['what']}.", "",
-                  "| workers | kernel threads each | jobs | run() s | jobs/s |", "|---:|---:|---:|---:|---:|"]
+                  "| workers | kernel threads each | jobs | run() s | jobs/s | Σ per-job scene+render+encode+write s |",
+                  "|---:|---:|---:|---:|---:|---:|"]
         for r in batch["runs"].values():
+            work = sum(r["summed_job_timings_s"].values())
             lines.append(f"| {r['workers']} | {r['threads_per_worker']} | {r['jobs']} | {r['run_s']:.2f} | "
-                         f"{r['jobs_per_s']:.2f} |")
+                         f"{r['jobs_per_s']:.2f} | {work:.2f} |")
         lines += ["", f"2 workers / 1 worker: {batch['speedup_2_over_1']:.2f}× (against 1 worker with 1 thread: "
-                  f"{batch['speedup_2_over_1_single_thread']:.2f}×)."]
+                  f"{batch['speedup_2_over_1_single_thread']:.2f}×). With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
+                  "of run() is outside the jobs (worker start-up: imports, loading the compiled kernels); from the "
+                  "jobs' own timings alone, 2 workers would be "
+                  + ("–" if batch["steady_state_speedup_2_over_1"] is None
+                     else f"{batch['steady_state_speedup_2_over_1']:.2f}×") + " faster."]
     lines += ["", "## Targets", "", "| target | measured | result |", "|---|---|---|"]
     for t in results["targets"]:
         verdict = "skipped" if t["pass"] is None else ("pass" if t["pass"] else "**miss**")
@@ -690,14 +759,17 @@ def plot(results: dict, path: Path) -> str | None:
     scaling = results["scaling"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
     for ax, series, key, label in ((axes[0], "resolution", "pixels", "pixels"), (axes[1], "lights", "lights", "lights")):
-        chosen = [p for p in scaling["points"] if p["series"] == series]
-        x = np.array([p[key] for p in chosen], float)
-        y = np.array([p["median_s"] for p in chosen], float) * 1e3
-        ax.loglog(x, y, "o-", label="phonglab shade()")
-        b, a = loglog_fit(x, y)
-        fit_x = np.geomspace(x.min(), x.max(), 50)
-        ax.loglog(fit_x, a * fit_x ** b, "--", color="grey", label=f"fit: ∝ {label}^{b:.3f}")
-        ax.loglog(fit_x, y[0] * fit_x / x[0], ":", color="black", lw=0.8, label="linear")
+        for suffix, marker in (("_1_thread", "s-"), ("", "o-")):
+            chosen = [p for p in scaling["points"] if p["series"] == series + suffix]
+            if not chosen:
+                continue
+            x = np.array([p[key] for p in chosen], float)
+            y = np.array([p["median_s"] for p in chosen], float) * 1e3
+            b, a = loglog_fit(x, y)
+            line, = ax.loglog(x, y, marker, ms=4, label=f"shade(), {chosen[0]['threads']} thread(s): ∝ {label}^{b:.3f}")
+            fit_x = np.geomspace(x.min(), x.max(), 50)
+            ax.loglog(fit_x, a * fit_x ** b, "--", color=line.get_color(), lw=0.8)
+        ax.loglog(fit_x, y[0] * fit_x / x[0], ":", color="black", lw=0.8, label="linear (from the first point)")
         ax.set_xlabel(label)
         ax.set_ylabel("median time, ms")
         ax.grid(True, which="both", alpha=0.3)
@@ -771,7 +843,14 @@ def main(argv: list[str] | None = None) -> int:
                         help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
 
-    # Before numba or OpenGL is imported.
+    if args.batch_child:  # under the user's environment, untouched
+        jobs, outdir, workers, threads = args.batch_child
+        print(json.dumps(batch_child(jobs, outdir, int(workers), int(threads))))
+        return 0
+
+    # Before numpy, numba or OpenGL is imported. numpy's BLAS (used only by the brute-force integration) gets one
+    # thread: its workers busy-wait after each call and would take the cores from the kernels being timed.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ["NUMBA_NUM_THREADS"] = str(args.threads)
     os.environ["LP_NUM_THREADS"] = str(args.threads)
     os.environ.setdefault("GALLIUM_DRIVER", "llvmpipe")
@@ -781,10 +860,6 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.memory_child:
         print(json.dumps(memory_child(*args.memory_child)))
-        return 0
-    if args.batch_child:
-        jobs, outdir, workers, threads = args.batch_child
-        print(json.dumps(batch_child(jobs, outdir, int(workers), int(threads))))
         return 0
 
     settings = smoke_settings() if args.smoke else full_settings()
