@@ -116,7 +116,9 @@ def test_scaling_and_memory_sections(bench):
     assert lights == [1, 2, 4, 8, 16, 32, 64]
     assert len([p for p in scaling["points"] if p["series"] == "resolution"]) >= 2
     assert math.isfinite(scaling["exponent"])
-    assert set(scaling["exponent_by_series"]) == {"resolution", "lights"}
+    assert {"resolution", "lights"} <= set(scaling["exponent_by_series"])
+    affine = scaling["affine"]
+    assert set(affine) == {"constant_ms", "alpha_ns_per_pixel", "beta_ns_per_pixel_light", "alpha_in_lights"}
     sizes = results["memory"]["sizes"]
     assert len(sizes) >= 2
     for row in sizes:
