@@ -83,7 +83,7 @@ def full_settings() -> dict:
         "peer": {"width": 1920, "height": 1080, "lights": 8, "repeats": 9, "numpy_repeats": 3},
         "spectral": {"width": 1920, "height": 1080, "lights": 8, "repeats": 3},
         "scaling": {"megapixels": [0.25, 0.5, 1.0, 2.0, 4.0, 8.0], "lights_at": 8,
-                    "light_counts": [1, 2, 4, 8, 16, 32, 64], "megapixels_at": 1.0, "repeats": 5},
+                    "light_counts": [1, 2, 4, 8, 16, 32, 64], "megapixels_at": 1.0, "repeats": 7},
         "memory": {"megapixels": [0.25, 1.0, 2.0, 4.0, 8.0], "lights": 8},
         "end_to_end": {"width": 1920, "height": 1080, "warm_runs": 2, "fresh_cache": True},
         "batch": {"jobs": 12, "width": 480, "height": 270, "shininess": [4, 16, 64, 128], "exposure": [-1, 0, 1]},
@@ -179,6 +179,7 @@ def write_atomic(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
+        os.chmod(temporary, 0o644)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
@@ -752,6 +753,7 @@ def plot(results: dict, path: Path) -> str | None:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import NullFormatter
     except ImportError as error:
         return f"matplotlib is not installed ({error})"
     import numpy as np
@@ -792,6 +794,8 @@ def plot(results: dict, path: Path) -> str | None:
     axes[2].set_ylabel("bytes per pixel")
     axes[2].set_title("peak resident memory (8 lights)")
     axes[2].grid(True, which="both", alpha=0.3)
+    for ax in axes:
+        ax.xaxis.set_minor_formatter(NullFormatter())
     axes[2].legend(fontsize=8)
     fig.suptitle(f"phonglab shade(), {results['machine']['threads']} threads"
                  + (" (smoke)" if results["smoke"] else ""))
@@ -799,6 +803,7 @@ def plot(results: dict, path: Path) -> str | None:
     os.close(handle)
     try:
         fig.savefig(temporary, dpi=110)
+        os.chmod(temporary, 0o644)
         os.replace(temporary, path)
     finally:
         Path(temporary).unlink(missing_ok=True)
