@@ -98,7 +98,8 @@ def smoke_settings() -> dict:
                     "light_counts": [1, 2, 4, 8, 16, 32, 64], "megapixels_at": 0.002, "repeats": 1},
         "memory": {"megapixels": [0.01, 0.02], "lights": 8},
         "end_to_end": {"width": 64, "height": 36, "warm_runs": 1, "fresh_cache": False},
-        "batch": {"jobs": 4, "width": 48, "height": 27, "shininess": [4, 64], "exposure": [0, 1]},
+        "batch": {"jobs": 4, "width": 48, "height": 27, "shininess": [4, 64], "exposure": [0, 1],
+                  "configurations": [(1, 0), (2, 0)]},
     }
 
 
@@ -557,7 +558,8 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
 
     if not hasattr(batch, "run"):
         return {"skipped": "phonglab.batch has no run()"}
-    configurations = [(1, 0), (2, 0), (1, 1)]  # (workers, kernel threads per worker; 0 = batch's default)
+    # (workers, kernel threads per worker; 0 = batch's default)
+    configurations = [tuple(c) for c in settings.get("configurations", [(1, 0), (2, 0), (1, 1)])]
     rates: dict = {}
     with tempfile.TemporaryDirectory(prefix="phonglab-batch-") as folder:
         if jobs_file is None:
@@ -590,7 +592,8 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
             "start_up_s_1_worker": one["run_s"] - work["1xdefault"],
             "steady_state_speedup_2_over_1": (work["1xdefault"] / (work["2xdefault"] / 2)
                                               if work["2xdefault"] > 0 else None),
-            "speedup_2_over_1_single_thread": two["jobs_per_s"] / rates["1x1"]["jobs_per_s"],
+            "speedup_2_over_1_single_thread": (two["jobs_per_s"] / rates["1x1"]["jobs_per_s"]
+                                               if "1x1" in rates else None),
             "what": "jobs/s = jobs / wall time of phonglab.batch.run() in a fresh process, worker start-up "
                     "included; 'default' threads are batch's own (cores // workers)"}
 
@@ -644,18 +647,21 @@ def markdown(results: dict) -> str:
     peer = results["peer"]
     lines += [f"## Shading, same G-buffer ({peer['width']}×{peer['height']}, {peer['lights']} point and spot "
               "lights, slide model, float32)", "",
-              "| implementation | median ms | runs | M pixel·lights/s | × llvmpipe | max abs diff vs phonglab RGB "
-              "| max diff / peak |", "|---|---:|---:|---:|---:|---:|---:|"]
+              "| implementation | median ms | runs | M pixel·lights/s | × llvmpipe (medians) | × llvmpipe (same "
+              "round, median) | max abs diff vs phonglab RGB | max diff / peak |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     labels = {"llvmpipe": "Mesa llvmpipe, GLSL fragment shader", "phonglab_rgb": "phonglab `shade()` RGB",
               "phonglab_spectral": "phonglab `shade()` spectral weights", "numpy": "naive numpy"}
     for name, entry in peer["implementations"].items():
         diff = entry.get("difference_to_phonglab_rgb")
         ratio = entry.get("ratio_to_llvmpipe")
         shown_ratio = "–" if ratio is None else f"{ratio:.2f}"
+        paired = entry.get("paired_ratio_to_llvmpipe")
+        shown_paired = "–" if paired is None else f"{paired:.2f}"
         shown_diff = "(reference)" if diff is None else f"{diff['max_abs']:.2e}"
         shown_rel = "" if diff is None else f"{diff['max_rel_to_peak']:.1e}"
         lines.append(f"| {labels[name]} | {_ms(entry['median_s'])} | {len(entry['times_s'])} | "
-                     f"{entry['pixel_lights_per_s'] / 1e6:,.0f} | {shown_ratio} | {shown_diff} | {shown_rel} |")
+                     f"{entry['pixel_lights_per_s'] / 1e6:,.0f} | {shown_ratio} | {shown_paired} | {shown_diff} | "
+                     f"{shown_rel} |")
     for note in peer["notes"]:
         lines.append(f"\n- {note}")
     lines.append("")
@@ -729,8 +735,9 @@ def markdown(results: dict) -> str:
             work = sum(r["summed_job_timings_s"].values())
             lines.append(f"| {r['workers']} | {r['threads_per_worker']} | {r['jobs']} | {r['run_s']:.2f} | "
                          f"{r['jobs_per_s']:.2f} | {work:.2f} |")
-        lines += ["", f"2 workers / 1 worker: {batch['speedup_2_over_1']:.2f}× (against 1 worker with 1 thread: "
-                  f"{batch['speedup_2_over_1_single_thread']:.2f}×). With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
+        single = batch.get("speedup_2_over_1_single_thread")
+        lines += ["", f"2 workers / 1 worker: {batch['speedup_2_over_1']:.2f}×"
+                  + ("" if single is None else f" (against 1 worker with 1 thread: {single:.2f}×)") + ". With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
                   "of run() is outside the jobs (worker start-up: imports, loading the compiled kernels); from the "
                   "jobs' own timings alone, 2 workers would be "
                   + ("–" if batch["steady_state_speedup_2_over_1"] is None
@@ -841,6 +848,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch-jobs", type=Path,
                         help="a phonglab batch jobs file for the batch section (default: a shininess × exposure "
                              "sweep of the default scene)")
+    parser.add_argument("--tables-from", type=Path, metavar="BENCH_JSON",
+                        help="measure nothing: write bench.md and the plot into --out from an earlier bench.json")
     parser.add_argument("--only", nargs="+", choices=("peer", "spectral", "scaling", "memory", "end_to_end", "batch"),
                         help=argparse.SUPPRESS)
     parser.add_argument("--memory-child", nargs=3, type=int, metavar=("W", "H", "LIGHTS"), help=argparse.SUPPRESS)
@@ -867,8 +876,13 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(memory_child(*args.memory_child)))
         return 0
 
-    settings = smoke_settings() if args.smoke else full_settings()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.tables_from:
+        results = json.loads(args.tables_from.read_text(encoding="utf-8"))
+        results["targets"] = evaluate_targets(results)
+        write_outputs(results, args.out)
+        return 0
+    settings = smoke_settings() if args.smoke else full_settings()
     command = "python scripts/bench.py" + (" --smoke" if args.smoke else "") + (
         f" --threads {args.threads}" if args.threads != 2 else "")
     results: dict = {"schema": SCHEMA_VERSION, "smoke": args.smoke, "command": command,
@@ -896,14 +910,20 @@ def main(argv: list[str] | None = None) -> int:
         write_atomic(args.out / "bench.json", json.dumps(finite_or_null(results), indent=2).encode())
         return 0
     results["targets"] = evaluate_targets(results)
-    plot_path = args.out / "bench-scaling.png"
+    write_outputs(results, args.out)
+    return 0
+
+
+def write_outputs(results: dict, out: Path) -> None:
+    """The plot, bench.json and bench.md into ``out``; the table also goes to stdout."""
+    plot_path = out / "bench-scaling.png"
     why = plot(results, plot_path)
     results["plot"] = None if why else plot_path.name
     results["plot_skipped"] = why
-    write_atomic(args.out / "bench.json", json.dumps(finite_or_null(results), indent=2, allow_nan=False).encode())
-    write_atomic(args.out / "bench.md", markdown(results).encode())
-    print(markdown(results))
-    return 0
+    write_atomic(out / "bench.json", json.dumps(finite_or_null(results), indent=2, allow_nan=False).encode())
+    table = markdown(results)
+    write_atomic(out / "bench.md", table.encode())
+    print(table)
 
 
 if __name__ == "__main__":

@@ -152,3 +152,11 @@ def test_table_and_plot(bench):
         assert "matplotlib" in results["plot_skipped"]
     else:
         assert (out / results["plot"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_tables_from_an_earlier_run(bench, tmp_path):
+    out, _ = bench
+    done = subprocess.run([sys.executable, str(SCRIPT), "--tables-from", str(out / "bench.json"), "--out",
+                           str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-4000:]
+    assert (tmp_path / "bench.md").read_text(encoding="utf-8") == (out / "bench.md").read_text(encoding="utf-8")
