@@ -185,29 +185,30 @@ def _load_block(start, count, points, normals, material_ids, front_facing, eye, 
     zero normal is shaded black and counted. Returns (bad inputs, zero normals)."""
     bad_input = 0
     zero_normal = 0
-    for j in range(count):
+    zero = like(eye[0], 0)
+    one = like(eye[0], 1)
+    for j in range(count):  # branch-free, so that it vectorises
         i = start + j
-        finite = True
-        for c in range(3):
-            finite = finite and np.isfinite(points[i, c]) and np.isfinite(normals[i, c])
-        length = np.sqrt(normals[i, 0] ** 2 + normals[i, 1] ** 2 + normals[i, 2] ** 2)
-        m = material_ids[i]
-        if two_sided and not front_facing[i]:
-            length = -length
-            m += n_front
-        usable = finite and length != 0
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        finite = (np.isfinite(px) & np.isfinite(py) & np.isfinite(pz)
+                  & np.isfinite(nx) & np.isfinite(ny) & np.isfinite(nz))
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        back = two_sided & (not front_facing[i])
+        usable = finite & (length != zero)
         bad_input += not finite
-        zero_normal += finite and length == 0
-        for c in range(3):
-            p[c, j] = points[i, c] if usable else 0
-            nrm[c, j] = normals[i, c] / length if usable else 0  # GL_NORMALIZE
-        if local_viewer:
-            to_eye = np.sqrt((eye[0] - p[0, j]) ** 2 + (eye[1] - p[1, j]) ** 2 + (eye[2] - p[2, j]) ** 2)
-            for c in range(3):
-                v[c, j] = (eye[c] - p[c, j]) / to_eye if to_eye > 0 else 0
-        else:
-            for c in range(3):
-                v[c, j] = view[c]
+        zero_normal += finite & (length == zero)
+        scale = select(usable, select(back, -one, one) / length, zero)  # GL_NORMALIZE, −n on back faces
+        px, py, pz = select(usable, px, zero), select(usable, py, zero), select(usable, pz, zero)
+        p[0, j], p[1, j], p[2, j] = px, py, pz
+        nrm[0, j], nrm[1, j], nrm[2, j] = nx * scale, ny * scale, nz * scale
+        ex, ey, ez = eye[0] - px, eye[1] - py, eye[2] - pz
+        to_eye = np.sqrt(ex * ex + ey * ey + ez * ez)
+        inverse = select(to_eye > zero, one / to_eye, zero)
+        v[0, j] = select(local_viewer, ex * inverse, view[0])
+        v[1, j] = select(local_viewer, ey * inverse, view[1])
+        v[2, j] = select(local_viewer, ez * inverse, view[2])
+        m = material_ids[i] + select(back, n_front, material_ids.dtype.type(0))
         mat[j] = m
         sigma[j] = shininess[m]
     return bad_input, zero_normal
