@@ -737,7 +737,8 @@ def markdown(results: dict) -> str:
                          f"{r['jobs_per_s']:.2f} | {work:.2f} |")
         single = batch.get("speedup_2_over_1_single_thread")
         lines += ["", f"2 workers / 1 worker: {batch['speedup_2_over_1']:.2f}×"
-                  + ("" if single is None else f" (against 1 worker with 1 thread: {single:.2f}×)") + ". With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
+                  + ("" if single is None else f" (against 1 worker with 1 thread: {single:.2f}×)")
+                  + f". With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
                   "of run() is outside the jobs (worker start-up: imports, loading the compiled kernels); from the "
                   "jobs' own timings alone, 2 workers would be "
                   + ("–" if batch["steady_state_speedup_2_over_1"] is None
