@@ -56,6 +56,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import types
 from pathlib import Path
 
 SCRIPTS = Path(__file__).resolve().parent
@@ -759,11 +760,13 @@ def plot(results: dict, path: Path) -> str | None:
     try:
         import matplotlib
 
+        if not isinstance(matplotlib, types.ModuleType):  # colour-hdri puts a mock in its place when missing
+            raise ImportError("only a stand-in module is present")
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         from matplotlib.ticker import NullFormatter
-    except ImportError as error:
-        return f"matplotlib is not installed ({error})"
+    except ImportError:
+        return "matplotlib is not installed (pip install '.[bench]')"
     import numpy as np
 
     scaling = results["scaling"]
