@@ -3,6 +3,10 @@
 ``power(x, y)`` for x ≥ 0, y ≥ 0, with 0^0 = 1. In float32 it is 2^(y·log2 x) with log2 and 2^f from short
 polynomials on the IEEE-754 fields, so the loops that call it vectorise; its relative error is within a
 few float32 ulps of ``x ** y`` (measured in tests/test_fastmath.py). In float64 it is ``x ** y``.
+
+These functions are inlined into `shading._shade_kernel`, whose numba cache is keyed on ``shading.py`` alone:
+after editing this file in a source checkout, touch ``shading.py`` (or clear its ``__pycache__``) so the kernel
+is compiled again.
 """
 
 from __future__ import annotations

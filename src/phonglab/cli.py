@@ -91,6 +91,10 @@ def _parser() -> argparse.ArgumentParser:
                          help="render a spectral scene in RGB and in spectral mode and map their ΔE2000")
     compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     _display_options(compare, default="reinhard")
+
+    from .batch import add_command
+
+    add_command(commands)
     return parser
 
 
@@ -217,7 +221,8 @@ _NO_RENDER_OVERRIDES = {key: None for key in ("width", "height", "samples", "mod
                                                "display", "encoding", "dither_seed", "ocio_config",
                                                "ocio_display", "ocio_view", "exposure")} | {"half": False}
 
-_COMMANDS = {"render": _render, "schema": _schema, "displays": _displays, "compare": _compare}
+_COMMANDS = {"render": _render, "schema": _schema, "displays": _displays, "compare": _compare,
+             "batch": lambda args: args.func(args)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
