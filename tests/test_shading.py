@@ -358,3 +358,15 @@ class TestBadInput:
     def test_not_a_light(self):
         with pytest.raises(TypeError, match=r"lights\[1\]"):
             shade(np.zeros((1, 3)), np.ones((1, 3)), [PointLight((0, 0, 1)), "sun"], Material())
+
+
+
+@pytest.mark.parametrize("model", [LightModel.slides(), LightModel.slides(two_sided=True)])
+def test_front_facing_has_an_entry_per_sample(model):
+    # the kernel reads front_facing[i] for every sample, two-sided or not
+    from phonglab.shading import _front_facing
+
+    points = np.zeros((1000, 3))
+    normals = np.tile([0.0, 0.0, 1.0], (1000, 1))
+    facing = _front_facing(None, points, normals, np.array([0.0, 0, 5]), np.array([0.0, 0, 1]), model, (1000,))
+    assert facing.shape == (1000,) and facing.all()

@@ -187,7 +187,7 @@ def _load_block(start, count, points, normals, material_ids, front_facing, eye, 
     zero_normal = 0
     zero = like(eye[0], 0)
     one = like(eye[0], 1)
-    for j in range(count):  # branch-free, so that it vectorises
+    for j in range(count):  # branch-free, so that it vectorises: every array is read at every i
         i = start + j
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
         nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
@@ -477,10 +477,11 @@ def shade(
 
 
 def _front_facing(front_facing, points, normals, eye, view, model: LightModel, leading) -> np.ndarray:
-    """(n,) bool: which samples are front-facing (only needed for two-sided lighting)."""
+    """(n,) bool: which samples are front-facing (all of them unless the lighting is two-sided). Always n
+    long: the kernel reads every entry."""
     n = points.shape[0]
     if not model.two_sided:
-        return np.ones(1, dtype=np.bool_)  # not read by the kernel
+        return np.ones(n, dtype=np.bool_)
     if front_facing is not None:
         facing = np.asarray(front_facing)
         if facing.shape != leading or facing.dtype != np.bool_:
