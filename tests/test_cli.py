@@ -269,3 +269,11 @@ def test_bad_compare_inputs_exit_2_without_output(tmp_path):
         assert result.returncode == 2, (name, result.stderr)
         assert len(result.stderr.strip().splitlines()) == 1 and needle in result.stderr
         assert "Traceback" not in result.stderr and not out.exists()
+
+
+def test_unknown_ocio_view_lists_views_and_writes_nothing(scene_file, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["render", str(scene_file), "-o", str(out), "--display", "aces", "--ocio-view", "nope", "-q"]) == 2
+    message = capsys.readouterr().err
+    assert "nope" in message and "ACES 2.0 - SDR 100 nits (Rec.709)" in message
+    assert not out.exists()

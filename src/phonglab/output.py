@@ -57,12 +57,12 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     Returns the two paths. ``outdir`` is created if needed.
     """
     outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     exr_path, png_path = output_paths(scene, outdir)
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    code_values = display_code_values(result.rgb, settings, space.name)
+    code_values = display_code_values(result.rgb, settings, space.name)  # may reject an OCIO view: nothing written yet
+    outdir.mkdir(parents=True, exist_ok=True)
     layers = {name: (np.asarray(array), _RGB_LAYERS[name]) for name, array in result.aovs.items()}
     write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
               chromaticities=space.chromaticities, colour_space=space.exr_name, attributes=attributes,
