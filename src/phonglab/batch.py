@@ -91,6 +91,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from ._toml import read_toml
 
 __all__ = [
     "JobsError",
@@ -506,19 +507,8 @@ def _read_document(jobs: str | os.PathLike[str] | Mapping[str, Any],
         folder = Path(base_folder) if base_folder is not None else Path.cwd()
         return jobs, _Reader("<jobs>", folder.resolve())
     path = Path(jobs)
-    reader = _Reader(path.name, path.resolve().parent)
-    try:
-        content = path.read_bytes()
-    except FileNotFoundError:
-        raise JobsError(f"{path}: no such jobs file") from None
-    except OSError as error:
-        raise JobsError(f"{path}: cannot read the jobs file ({error.strerror})") from None
-    try:
-        return tomllib.loads(content.decode("utf-8")), reader
-    except UnicodeDecodeError:
-        raise reader.error("", "not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise reader.error("", f"TOML syntax error: {error}") from None
+    data, _ = read_toml(path, "jobs", JobsError)
+    return data, _Reader(path.name, path.resolve().parent)
 
 
 def _bases(reader: _Reader, data: Mapping[str, Any]) -> list[_Base]:

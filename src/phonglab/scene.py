@@ -11,12 +11,12 @@ import difflib
 import hashlib
 import math
 import re
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ._toml import read_toml
 from .camera import OrthographicCamera, PerspectiveCamera
 from .geometry import Box, Mesh, Plane, Sphere, Transform, load_mesh
 from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, light_from_gl
@@ -656,20 +656,8 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a TOML scene file; relative paths in it resolve against its folder."""
     path = Path(path)
-    label = path.name
-    try:
-        content = path.read_bytes()
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except OSError as error:
-        raise SceneError(f"{path}: cannot read the scene file ({error.strerror})") from None
-    try:
-        data = tomllib.loads(content.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SceneError(f"{label}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise SceneError(f"{label}: TOML syntax error: {error}") from None
-    return scene_from_dict(data, label=label, folder=path.resolve().parent,
+    data, content = read_toml(path, "scene", SceneError)
+    return scene_from_dict(data, label=path.name, folder=path.resolve().parent,
                            sha256=hashlib.sha256(content).hexdigest(), source=path)
 
 
