@@ -38,6 +38,7 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import colourspaces as _colourspaces
 from . import tonemap as _tonemap
 
 __all__ = [
@@ -284,27 +285,22 @@ class WorkingSpace:
     description: str
 
 
-#: Working spaces by phonglab name.
-WORKING_SPACES: dict[str, WorkingSpace] = {
-    space.name: space
-    for space in (
-        WorkingSpace("lin_rec709", "sRGB", "Linear Rec.709 (sRGB)",
-                     "linear Rec. 709 / sRGB primaries, D65 (the default)"),
-        WorkingSpace("acescg", "ACEScg", "ACEScg", "ACEScg: linear AP1 primaries, ACES white"),
-        WorkingSpace("lin_p3d65", "P3-D65", "Linear P3-D65", "linear P3 primaries, D65"),
-        WorkingSpace("lin_rec2020", "ITU-R BT.2020", "Linear Rec.2020",
-                     "linear Rec. 2020 primaries, D65"),
-    )
+_DISPLAY_NAMES = {"sRGB": "lin_rec709", "ACEScg": "acescg", "Display P3": "lin_p3d65", "Rec.2020": "lin_rec2020"}
+"""`phonglab.colourspaces` canonical name -> the name used here (the EXR ``colourSpace`` of older renders)."""
+
+_DESCRIPTIONS = {
+    "lin_rec709": "linear Rec. 709 / sRGB primaries, D65 (the default)",
+    "acescg": "ACEScg: linear AP1 primaries, ACES white",
+    "lin_p3d65": "linear P3 primaries, D65",
+    "lin_rec2020": "linear Rec. 2020 primaries, D65",
 }
-#: Other spellings accepted by :func:`get_working_space` (compared case-insensitively),
-#: including the canonical names of :mod:`phonglab.colourspaces` ("sRGB", "ACEScg",
-#: "Rec.2020", "Display P3") and the OCIO names it writes to EXR headers.
-_WORKING_SPACE_ALIASES = {
-    "srgb": "lin_rec709", "linear rec.709 (srgb)": "lin_rec709", "lin_srgb": "lin_rec709",
-    "rec.709": "lin_rec709", "rec709": "lin_rec709", "linear srgb": "lin_rec709",
-    "lin_ap1": "acescg", "ap1": "acescg",
-    "linear p3-d65": "lin_p3d65", "display p3": "lin_p3d65", "p3": "lin_p3d65", "p3-d65": "lin_p3d65",
-    "linear rec.2020": "lin_rec2020", "rec.2020": "lin_rec2020", "rec2020": "lin_rec2020",
+
+#: Working spaces by phonglab display name, built from :data:`phonglab.colourspaces.WORKING_SPACES` (the one
+#: table of primaries, OCIO names and aliases).
+WORKING_SPACES: dict[str, WorkingSpace] = {
+    _DISPLAY_NAMES[name]: WorkingSpace(_DISPLAY_NAMES[name], colour_key, exr_name,
+                                       _DESCRIPTIONS[_DISPLAY_NAMES[name]])
+    for name, (colour_key, exr_name) in _colourspaces.WORKING_SPACES.items()
 }
 
 
@@ -315,7 +311,9 @@ def get_working_space(name: str) -> WorkingSpace:
     ----------
     name : str
         A key of :data:`WORKING_SPACES` (``lin_rec709``, ``acescg``,
-        ``lin_p3d65``, ``lin_rec2020``), its OCIO name, or ``"sRGB"``.
+        ``lin_p3d65``, ``lin_rec2020``), or any name or alias that
+        :func:`phonglab.colourspaces.working_space` accepts (``"sRGB"``,
+        ``"Display P3"``, the OCIO names written to EXR headers, …).
 
     Returns
     -------
@@ -327,10 +325,12 @@ def get_working_space(name: str) -> WorkingSpace:
         If the name is unknown; the message lists the valid ones.
     """
     key = str(name).lower()
-    key = _WORKING_SPACE_ALIASES.get(key, key)
-    for space in WORKING_SPACES.values():
-        if key in (space.name, space.ocio.lower(), space.colour.lower()):
-            return space
+    if key in WORKING_SPACES:
+        return WORKING_SPACES[key]
+    try:
+        return WORKING_SPACES[_DISPLAY_NAMES[_colourspaces.working_space(str(name)).name]]
+    except ValueError:
+        pass
     valid = ", ".join(WORKING_SPACES)
     raise ValueError(f"unknown working space {name!r}; choose one of: {valid}")
 
