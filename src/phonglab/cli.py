@@ -6,7 +6,6 @@ Exit codes: 0 success, 2 bad input (one line on stderr, no traceback, no output 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time
@@ -110,42 +109,34 @@ def _display_options(parser: argparse.ArgumentParser, default: str | None) -> No
     parser.add_argument("--ocio-view", metavar="NAME", help="OpenColorIO view")
 
 
-def _scene_with_overrides(args: argparse.Namespace):
-    from .scene import DEFAULT_SCENE, load_scene, scene_from_dict
-    import tomllib
-
-    path = args.scene if args.scene is not None else DEFAULT_SCENE
-    overrides = {
+def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
+    """The scene keys the render options set: {(section, …, key): value} for the options given (--exposure
+    sets output.png.exposure too, which would otherwise win)."""
+    given = {
         ("render", "width"): args.width, ("render", "height"): args.height, ("render", "samples"): args.samples,
         ("render", "model"): args.model, ("render", "clamp"): args.clamp,
-        ("output", "exposure"): args.exposure, ("output", "name"): args.name,
+        ("output", "exposure"): args.exposure, ("output", "png", "exposure"): args.exposure,
+        ("output", "name"): args.name,
         ("output", "display"): args.display, ("output", "encoding"): args.encoding,
         ("output", "dither_seed"): args.dither_seed, ("output", "ocio_config"): args.ocio_config,
         ("output", "ocio_display"): args.ocio_display, ("output", "ocio_view"): args.ocio_view,
+        ("output", "png", "bits"): args.bits, ("output", "exr", "half"): True if args.half else None,
     }
-    nested = {("output", "png", "bits"): args.bits, ("output", "exr", "half"): True if args.half else None}
-    if all(v is None for v in (*overrides.values(), *nested.values())):
-        return load_scene(path)
-    scene = load_scene(path)  # validates the file itself first, with its own error messages
-    data = tomllib.loads(path.read_text(encoding="utf-8"))
-    for (section, key), value in overrides.items():
-        if value is not None:
-            data.setdefault(section, {})[key] = value
-    for (section, table, key), value in nested.items():
-        if value is not None:
-            data.setdefault(section, {}).setdefault(table, {})[key] = value
-    if args.exposure is not None:
-        data["output"].get("png", {}).pop("exposure", None)
-    changed = scene_from_dict(data, label=f"{path.name} (with command-line options)",
-                              folder=path.resolve().parent, sha256=scene.sha256, source=path)
-    return dataclasses.replace(changed, sha256=scene.sha256)
+    return {keys: value for keys, value in given.items() if value is not None}
+
+
+def _load_scene(path: Path | None, overrides: dict[tuple[str, ...], object]):
+    """The scene file (default: the built-in one) with ``overrides`` applied."""
+    from .scene import DEFAULT_SCENE, load_scene
+
+    return load_scene(DEFAULT_SCENE if path is None else path, overrides)
 
 
 def _render(args: argparse.Namespace) -> int:
     from .output import write_outputs
     from .render import render
 
-    scene = _scene_with_overrides(args)
+    scene = _load_scene(args.scene, _overrides(args))
     settings = scene.render
     progress = _Progress(f"rendering {settings.width}×{settings.height}", not args.quiet)
     start = time.perf_counter()
@@ -197,8 +188,7 @@ def _compare(args: argparse.Namespace) -> int:
         rgb, space = read_render(args.input)
         samples, provenance = None, {"source": args.input.name}
     else:
-        scene = _scene_with_overrides(argparse.Namespace(**{**vars(args), **_NO_RENDER_OVERRIDES,
-                                                             "scene": args.input}))
+        scene = _load_scene(args.input, {})
         if args.rgb_vs_spectral:
             from .compare_spectral import write_rgb_vs_spectral
 
@@ -216,10 +206,6 @@ def _compare(args: argparse.Namespace) -> int:
     print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
     return EXIT_OK
 
-
-_NO_RENDER_OVERRIDES = {key: None for key in ("width", "height", "samples", "model", "clamp", "bits", "name",
-                                               "display", "encoding", "dither_seed", "ocio_config",
-                                               "ocio_display", "ocio_view", "exposure")} | {"half": False}
 
 _COMMANDS = {"render": _render, "schema": _schema, "displays": _displays, "compare": _compare,
              "batch": lambda args: args.func(args)}

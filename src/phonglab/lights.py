@@ -20,6 +20,7 @@ __all__ = [
     "SpotLight",
     "Light",
     "light_from_gl",
+    "gl_spot_factor",
     "GL_SPOT_EXPONENT_MAX",
     "NO_CUTOFF",
 ]
@@ -245,7 +246,7 @@ def light_from_gl(
     )
     if w == 0.0:
         towards = as_direction((x, y, z), "position")
-        factor = _directional_spot_factor(towards, spot_direction, cutoff, exponent)
+        factor = gl_spot_factor(position, spot_direction, cutoff, exponent)
         scale = lambda c: tuple(factor * v for v in as_triple(c, "colour"))  # noqa: E731
         return DirectionalLight(
             direction=tuple(-c for c in towards),
@@ -269,12 +270,16 @@ def _homogeneous(position: object) -> tuple[float, float, float, float]:
     return tuple(as_scalar(v, "position") for v in values)  # type: ignore[return-value]
 
 
-def _directional_spot_factor(towards, spot_direction, cutoff: float, exponent: float) -> float:
-    """GL's spot factor for a w = 0 light: constant, with P_pli V = −towards."""
-    if cutoff == NO_CUTOFF:
+def gl_spot_factor(position, spot_direction, spot_cutoff: float, spot_exponent: float) -> float:
+    """The factor `light_from_gl` folds into the colours of a w = 0 light: GL 2.1's spot factor with
+    P_pli V = −(x, y, z), the same at every point (1 for a positional light or cut-off 180, whose spot is
+    evaluated per sample)."""
+    x, y, z, w = _homogeneous(position)
+    if w != 0.0 or spot_cutoff == NO_CUTOFF:
         return 1.0
+    towards = as_direction((x, y, z), "position")
     s = as_direction(spot_direction, "spot_direction")
     cosine = -sum(a * b for a, b in zip(towards, s))
-    if cosine < math.cos(math.radians(cutoff)):
+    if cosine < math.cos(math.radians(spot_cutoff)):
         return 0.0
-    return max(cosine, 0.0) ** exponent
+    return max(cosine, 0.0) ** spot_exponent

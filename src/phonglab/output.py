@@ -17,14 +17,10 @@ from .colourspaces import working_space
 from .display import quantize, to_display
 from .exr import write_exr
 from .png import write_png
-from .render import RenderResult
+from .render import AOV_LAYERS, RenderResult
 from .scene import OutputSettings, Scene
 
 __all__ = ["provenance", "write_outputs", "output_paths"]
-
-_RGB_LAYERS = {"emission": ("R", "G", "B"), "ambient": ("R", "G", "B"), "diffuse": ("R", "G", "B"),
-               "specular": ("R", "G", "B"), "N": ("X", "Y", "Z"), "P": ("X", "Y", "Z"), "Z": None,
-               "clipped": None}
 
 
 def provenance(scene: Scene) -> dict[str, str]:
@@ -63,7 +59,7 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     space = working_space(scene.render.colour_space)
     code_values = display_code_values(result.rgb, settings, space.name)  # may reject an OCIO view: nothing written yet
     outdir.mkdir(parents=True, exist_ok=True)
-    layers = {name: (np.asarray(array), _RGB_LAYERS[name]) for name, array in result.aovs.items()}
+    layers = {name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}
     write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
               chromaticities=space.chromaticities, colour_space=space.exr_name, attributes=attributes,
               layers=layers or None)

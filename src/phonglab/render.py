@@ -25,8 +25,12 @@ from .spectra import spectral_weights
 
 __all__ = ["RenderResult", "render", "AOV_LAYERS"]
 
-AOV_LAYERS = AOV_NAMES + ("N", "P", "Z", "clipped")
-"""Layers of ``render(..., aovs=True)``: the four terms, normal, position, depth and the clip fraction."""
+AOV_LAYERS: dict[str, tuple[str, ...] | None] = {
+    **{name: ("R", "G", "B") for name in AOV_NAMES},
+    "N": ("X", "Y", "Z"), "P": ("X", "Y", "Z"), "Z": None, "clipped": None,
+}
+"""Layers of ``render(..., aovs=True)`` and their channel names (None: a single channel named after the layer):
+the four terms, normal, position, depth and the clip fraction."""
 
 _TILE_ROWS = 32
 

@@ -19,7 +19,7 @@ from typing import Any
 from ._toml import read_toml
 from .camera import OrthographicCamera, PerspectiveCamera
 from .geometry import Box, Mesh, Plane, Sphere, Transform, load_mesh
-from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, light_from_gl
+from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, gl_spot_factor, light_from_gl
 from .colourspaces import working_space
 from .display import DISPLAYS, ENCODINGS
 from .materials import GL_MATERIALS, Material
@@ -544,25 +544,22 @@ def _lights(raw: object, context: _Context) -> tuple[tuple[Any, ...], tuple[Spec
         rgb = {key: context.rgb(value, "light") for key, value in given.items()}
         light = _build(_LIGHT_FACTORIES[kind], where, context, **{**values, **rgb})
         lights.append(light)
-        spectral.append(_spectral_light(light, given, rgb, kind))
+        spectral.append(_spectral_light(light, given, values, kind))
     return tuple(lights), tuple(spectral)
 
 
-def _spectral_light(light, given: dict[str, object], rgb: dict[str, object], kind: str) -> SpectralLight:
-    """The spectral counterpart of ``light``. A ``gl`` light may have scaled its colours (the constant spot
-    factor of a w = 0 light); the spectra get the same factor."""
+def _spectral_light(light, given: dict[str, object], values: dict[str, Any], kind: str) -> SpectralLight:
+    """The spectral counterpart of ``light``. A ``gl`` light with w = 0 has its constant spot factor folded
+    into its colours (`gl_spot_factor`); its spectra get the same factor."""
     if isinstance(light, AmbientLight):
         return SpectralLight(light, ambient=given["colour"])
-    terms = {}
-    for key in ("ambient", "diffuse", "specular"):
-        if key not in given:
-            continue
-        value = given[key]
-        if isinstance(value, Spectrum) and kind == "gl":
-            reference = max(rgb[key], key=abs)
-            factor = max(getattr(light, key), key=abs) / reference if reference else 1.0
-            value = value.scaled(factor)
-        terms[key] = value
+    factor = 1.0
+    if kind == "gl":
+        factor = gl_spot_factor(values.get("position", (0.0, 0.0, 1.0, 0.0)),
+                                values.get("spot_direction", (0.0, 0.0, -1.0)),
+                                values.get("spot_cutoff", 180.0), values.get("spot_exponent", 0.0))
+    terms = {key: value.scaled(factor) if isinstance(value, Spectrum) and factor != 1.0 else value
+             for key, value in given.items()}
     return SpectralLight(light, **terms)
 
 
@@ -653,11 +650,21 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     return Scene(render, camera, materials, lights, objects, output, source, sha256, spectral)
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Read and validate a TOML scene file; relative paths in it resolve against its folder."""
+def load_scene(path: str | Path, overrides: Mapping[tuple[str, ...], object] | None = None) -> Scene:
+    """Read and validate a TOML scene file; relative paths in it resolve against its folder.
+
+    ``overrides`` maps key paths such as ``("render", "width")`` to values set on the document before it is
+    validated (the command line's options); errors then say so after the file name.
+    """
     path = Path(path)
     data, content = read_toml(path, "scene", SceneError)
-    return scene_from_dict(data, label=path.name, folder=path.resolve().parent,
+    for keys, value in (overrides or {}).items():
+        table = data
+        for name in keys[:-1]:
+            table = table.setdefault(name, {})
+        table[keys[-1]] = value
+    label = f"{path.name} (with command-line options)" if overrides else path.name
+    return scene_from_dict(data, label=label, folder=path.resolve().parent,
                            sha256=hashlib.sha256(content).hexdigest(), source=path)
 
 

@@ -86,10 +86,10 @@ def pack_lights(lights: Sequence[object], dtype=np.float64) -> tuple[np.ndarray,
     """
     rows, shaded, ambient = [], [], []
     for index, light in enumerate(lights):
-        row = np.zeros(_LIGHT_COLUMNS)
         if isinstance(light, AmbientLight):
             ambient.append(light)
             continue
+        row = np.zeros(_LIGHT_COLUMNS)
         if isinstance(light, DirectionalLight):
             row[_X : _Z + 1] = [-c for c in light.direction]
             row[_KC] = 1.0
@@ -351,7 +351,7 @@ def _materials_table(material, back_material, material_ids, leading: tuple[int, 
 
 
 def _check_gl_limits(materials: Sequence[Material], lights: Sequence[object]) -> None:
-    for index, m in enumerate(materials):
+    for m in materials:
         if m.shininess > GL_SHININESS_MAX:
             raise ValueError(f"material.shininess: must be in [0, 128] for OpenGL (GL_INVALID_VALUE), got {m.shininess!r}")
     for index, light in enumerate(lights):
@@ -359,7 +359,7 @@ def _check_gl_limits(materials: Sequence[Material], lights: Sequence[object]) ->
             raise ValueError(f"lights[{index}].exponent: must be in [0, 128] for OpenGL (GL_INVALID_VALUE), got {light.exponent!r}")
 
 
-def _raise_for_counters(counters, points, normals, lights) -> None:
+def _raise_for_counters(counters, points, normals) -> None:
     bad_input, zero_normal, zero_attenuation = counters
     if bad_input:
         for name, array in (("points", points), ("normals", normals)):
@@ -469,7 +469,7 @@ def shade(
         cast(weights.emission), cast(weights.global_ambient), cast(weights.shininess),
         eye_array, view_array, flags, out, aov_buffer,
     )
-    _raise_for_counters(counters, points, normals, lights)
+    _raise_for_counters(counters, points, normals)
     radiance = out.reshape(leading + (3,))
     if not aovs:
         return radiance
