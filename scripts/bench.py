@@ -11,7 +11,7 @@ peer
     One 1920×1080 float32 G-buffer (P, N) and 8 point and spot lights (`bench_shade.make_gbuffer`,
     `bench_shade.make_lights`), shaded with the slide model by: Mesa llvmpipe running a per-pixel GLSL
     fragment shader through OSMesa (float textures in, float framebuffer out, ``LP_NUM_THREADS`` threads);
-    phonglab ``shade()`` in RGB and, where `phonglab.spectra` exists, with spectral weights; and a naive numpy
+    phonglab ``shade()`` in RGB and, where `phonglab.spectra.colorimetry` exists, with spectral weights; and a naive numpy
     implementation. Runs are interleaved (one of each per round) so background load hits all alike; medians
     and ratios to llvmpipe are reported with the largest difference of each image from phonglab's.
 spectral
@@ -28,9 +28,9 @@ end_to_end
     ``python -m phonglab render --width 1920 --height 1080 -o TMP`` of the default scene (EXR and PNG): cold
     (fresh ``NUMBA_CACHE_DIR``, compilation included) and warm.
 batch
-    Jobs per second of ``phonglab.batch.run()`` with 1 and 2 local workers (and 1 worker at 1 thread), each in
+    Jobs per second of ``phonglab.batch.jobs.run()`` with 1 and 2 local workers (and 1 worker at 1 thread), each in
     a fresh process, on a 12-job shininess × exposure sweep of the default scene at 480×270 (or the jobs file
-    given with ``--batch-jobs``); skipped where `phonglab.batch` does not exist.
+    given with ``--batch-jobs``); skipped where `phonglab.batch.jobs` does not exist.
 
 Timings are medians. Implementations compared with each other run in the same rounds, and every timed call
 starts after a short idle gap, so that the previous call's threads have stopped spinning. numba and llvmpipe
@@ -205,14 +205,14 @@ def gbuffer(width: int, height: int):
 
 
 def spectral_support():
-    """(phonglab.spectra, None), or (None, why not)."""
+    """(phonglab.spectra.colorimetry, None), or (None, why not)."""
     try:
         from phonglab import spectra
     except ImportError as error:
-        return None, f"phonglab.spectra cannot be imported ({error})"
+        return None, f"phonglab.spectra.colorimetry cannot be imported ({error})"
     missing = [name for name in ("spectral_inputs", "Colorimetry", "SpectralGrid") if not hasattr(spectra, name)]
     if missing:
-        return None, f"phonglab.spectra has no {', '.join(missing)}"
+        return None, f"phonglab.spectra.colorimetry has no {', '.join(missing)}"
     return spectra, None
 
 
@@ -532,8 +532,8 @@ output.exposure = {exposure}
 
 
 def batch_child(jobs_file: str, outdir: str, workers: int, threads: int) -> dict:
-    """Run in a fresh process: one `phonglab.batch.run` into an empty folder, timed."""
-    from phonglab import batch
+    """Run in a fresh process: one `phonglab.batch.jobs.run` into an empty folder, timed."""
+    from phonglab.batch import jobs as batch
 
     start = time.perf_counter()
     result = batch.run(jobs_file, outdir, workers=workers, threads_per_worker=threads or None)
@@ -553,12 +553,12 @@ def batch_child(jobs_file: str, outdir: str, workers: int, threads: int) -> dict
 def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
     import importlib.util
 
-    if importlib.util.find_spec("phonglab.batch") is None:
-        return {"skipped": "phonglab.batch does not exist yet"}
-    from phonglab import batch
+    if importlib.util.find_spec("phonglab.batch.jobs") is None:
+        return {"skipped": "phonglab.batch.jobs does not exist yet"}
+    from phonglab.batch import jobs as batch
 
     if not hasattr(batch, "run"):
-        return {"skipped": "phonglab.batch has no run()"}
+        return {"skipped": "phonglab.batch.jobs has no run()"}
     # (workers, kernel threads per worker; 0 = batch's default)
     configurations = [tuple(c) for c in settings.get("configurations", [(1, 0), (2, 0), (1, 1)])]
     rates: dict = {}
@@ -579,10 +579,10 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
             wall = time.perf_counter() - start
             if done.returncode != 0:
                 tail = done.stderr.strip().splitlines()[-1:] or [""]
-                return {"skipped": f"phonglab.batch.run failed ({done.returncode}): {tail[0][:300]}"}
+                return {"skipped": f"phonglab.batch.jobs.run failed ({done.returncode}): {tail[0][:300]}"}
             row = json.loads(done.stdout.strip().splitlines()[-1])
             if row["failed"] or not row["jobs"]:
-                return {"skipped": f"phonglab.batch.run: {row['failed']} of {row['jobs']} jobs failed"}
+                return {"skipped": f"phonglab.batch.jobs.run: {row['failed']} of {row['jobs']} jobs failed"}
             row.update(workers=workers, threads_per_worker=threads or "default", process_wall_s=wall,
                        jobs_per_s=row["jobs"] / row["run_s"])
             rates[f"{workers}x{threads or 'default'}"] = row
@@ -595,7 +595,7 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
                                               if work["2xdefault"] > 0 else None),
             "speedup_2_over_1_single_thread": (two["jobs_per_s"] / rates["1x1"]["jobs_per_s"]
                                                if "1x1" in rates else None),
-            "what": "jobs/s = jobs / wall time of phonglab.batch.run() in a fresh process, worker start-up "
+            "what": "jobs/s = jobs / wall time of phonglab.batch.jobs.run() in a fresh process, worker start-up "
                     "included; 'default' threads are batch's own (cores // workers)"}
 
 

@@ -16,7 +16,7 @@ import time
 import trimesh
 
 from phonglab.render import render
-from phonglab.scene import scene_from_dict
+from phonglab.scene.load import scene_from_dict
 
 
 def bench_scene(width: int, height: int, samples: int, mesh_path: str) -> dict:

@@ -22,8 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_shade import make_gbuffer, make_lights  # noqa: E402
 
 from phonglab import LightModel, Material, shade  # noqa: E402
-from phonglab.shading import ShadingWeights, pack_lights  # noqa: E402
-from phonglab.spectra import (  # noqa: E402
+from phonglab.shading.shade import ShadingWeights, pack_lights  # noqa: E402
+from phonglab.spectra.colorimetry import (  # noqa: E402
     Colorimetry,
     SpectralGrid,
     SpectralLight,
@@ -33,7 +33,7 @@ from phonglab.spectra import (  # noqa: E402
     reflectance,
     spectral_inputs,
 )
-import phonglab.spectra as spectra  # noqa: E402
+import phonglab.spectra.colorimetry as spectra  # noqa: E402
 
 ILLUMINANTS = ("D65", "A", "FL2", "LED-B1", "D50", "FL11", "LED-RGB1", "HP1")
 

@@ -14,8 +14,8 @@ import time
 import numpy as np
 import trimesh
 
-from phonglab.camera import PerspectiveCamera, generate_rays
-from phonglab.geometry import Mesh, Plane, Sphere, Tracer, Transform, trace
+from phonglab.geometry.camera import PerspectiveCamera, generate_rays
+from phonglab.geometry.objects import Mesh, Plane, Sphere, Tracer, Transform, trace
 
 
 def bench_scene() -> list:

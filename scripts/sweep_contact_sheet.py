@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from phonglab.contact import PAD, Panel, contact_sheet
-from phonglab.png import read_png, write_png
+from phonglab.reports.contact import PAD, Panel, contact_sheet
+from phonglab.io.png import read_png, write_png
 
 
 def latest_records(outdir: Path) -> list[dict]:

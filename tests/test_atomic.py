@@ -1,4 +1,4 @@
-"""Tests for phonglab._atomic: temporary name in the destination folder, rename on success."""
+"""Tests for phonglab.io.atomic: temporary name in the destination folder, rename on success."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from phonglab._atomic import atomic_output, atomic_write
+from phonglab.io.atomic import atomic_output, atomic_write
 
 
 def _listing(directory: Path) -> list[str]:

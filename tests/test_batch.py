@@ -1,4 +1,4 @@
-"""Tests for phonglab.batch: jobs files, sweeps, names, workers, resume after SIGKILL, manifest, Dask.
+"""Tests for phonglab.batch.jobs: jobs files, sweeps, names, workers, resume after SIGKILL, manifest, Dask.
 
 Every render is tiny (the default scene at 32×24 or 40×30 pixels, one sample per pixel) so the module stays
 fast on two cores.
@@ -19,10 +19,10 @@ from pathlib import Path
 
 import pytest
 
-from phonglab import batch
-from phonglab.batch import JobsError, load_jobs, run
-from phonglab.exr import read_exr
-from phonglab.png import read_png
+from phonglab.batch import jobs as batch
+from phonglab.batch.jobs import JobsError, load_jobs, run
+from phonglab.io.exr import read_exr
+from phonglab.io.png import read_png
 
 TINY = {"render": {"width": 32, "height": 24, "samples": 1}}
 SWEEP = {
@@ -90,7 +90,7 @@ def reference(tmp_path_factory) -> dict[str, bytes]:
     differ in the last bits of some pixels (seen with numba 0.68), so processes must agree on which one
     they run for their bytes to agree. That is a shading-kernel property, not the batch's."""
     warm = tmp_path_factory.mktemp("warm")
-    subprocess.run([sys.executable, "-c", "import sys; from phonglab.batch import main; "
+    subprocess.run([sys.executable, "-c", "import sys; from phonglab.batch.jobs import main; "
                     "sys.exit(main(sys.argv[1:]))", str(_write_toml(warm / "jobs.toml", SWEEP_TOML.replace(
                         "[4, 16, 64, 128]", "[4]").replace("[-1, 1]", "[0]"))), "-o", str(warm / "out"),
                     "--workers", "0", "-q"], check=True, timeout=120)
@@ -440,7 +440,7 @@ def test_sigkill_at_several_points_then_resume(reference, tmp_path):
     resumes; the final outputs are the uninterrupted run's bytes and the manifest is consistent."""
     jobs = _write_toml(tmp_path / "jobs.toml", SWEEP_TOML)
     outdir = tmp_path / "out"
-    command = [sys.executable, "-c", "import sys; from phonglab.batch import main; sys.exit(main(sys.argv[1:]))",
+    command = [sys.executable, "-c", "import sys; from phonglab.batch.jobs import main; sys.exit(main(sys.argv[1:]))",
                str(jobs), "-o", str(outdir), "--workers", "2", "-q"]
     done_before = set()
     for kill_after in (0, 2, 5):
@@ -563,7 +563,7 @@ def test_progress_plain_lines_and_terminal_bar():
 
 
 def test_example_jobs_file_is_a_twelve_job_sweep():
-    path = Path(batch.__file__).parent / "data" / "jobs" / "shininess_exposure.toml"
+    path = Path(batch.__file__).parents[1] / "data" / "jobs" / "shininess_exposure.toml"
     jobs = load_jobs(path)
     assert len(jobs) == 12 and len({j.name for j in jobs}) == 12
     assert {j.sweep["materials.teapot.shininess"] for j in jobs} == {4, 16, 64, 128}

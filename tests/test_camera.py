@@ -1,4 +1,4 @@
-"""Tests for phonglab.camera: frames, pixel rays, stratified samples, validation."""
+"""Tests for phonglab.geometry.camera: frames, pixel rays, stratified samples, validation."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from phonglab.camera import (
+from phonglab.geometry.camera import (
     OrthographicCamera,
     PerspectiveCamera,
     generate_rays,

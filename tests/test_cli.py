@@ -11,8 +11,8 @@ import OpenEXR
 import png as pypng
 import pytest
 
-from phonglab.cli import main
-from phonglab.display import srgb_encode
+from phonglab.cli.main import main
+from phonglab.display.transforms import srgb_encode
 
 SCENE = """
 [render]
@@ -207,7 +207,7 @@ def test_missing_scene_file(tmp_path, capsys):
 
 class TestDisplayAndCompareCommands:
     def test_displays_lists_every_display(self, capsys):
-        from phonglab.display import DISPLAYS
+        from phonglab.display.transforms import DISPLAYS
 
         assert main(["displays"]) == 0
         lines = capsys.readouterr().out.splitlines()

@@ -1,9 +1,9 @@
-"""Tests for phonglab.colourspaces: names, chromaticities, matrices, chromatic adaptation."""
+"""Tests for phonglab.spaces: names, chromaticities, matrices, chromatic adaptation."""
 
 import numpy as np
 import pytest
 
-from phonglab.colourspaces import (
+from phonglab.spaces import (
     WORKING_SPACES,
     matrix_chromatic_adaptation,
     working_space,

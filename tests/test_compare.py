@@ -1,4 +1,4 @@
-"""Tests for phonglab.compare and phonglab.contact on synthetic images with known clipping."""
+"""Tests for phonglab.reports.clamp and phonglab.reports.contact on synthetic images with known clipping."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import OpenEXR
 import pytest
 
-from phonglab import contact
-from phonglab.compare import (
+from phonglab.reports import contact
+from phonglab.reports.clamp import (
     compare_clamp,
     contact_image,
     delta_e2000,
@@ -19,9 +19,9 @@ from phonglab.compare import (
     supersampling_difference,
     write_compare,
 )
-from phonglab.display import display_clip, to_display
-from phonglab.exr import read_exr, write_exr
-from phonglab.png import read_png
+from phonglab.display.transforms import display_clip, to_display
+from phonglab.io.exr import read_exr, write_exr
+from phonglab.io.png import read_png
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")

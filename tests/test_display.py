@@ -1,4 +1,4 @@
-"""Tests for phonglab.display, with colour-science as the independent sRGB reference."""
+"""Tests for phonglab.display.transforms, with colour-science as the independent sRGB reference."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from phonglab.display import (
+from phonglab.display.transforms import (
     ACES_CONFIG,
     DISPLAY_DESCRIPTIONS,
     DISPLAYS,
@@ -292,7 +292,7 @@ class TestEncodings:
         assert get_working_space("sRGB").name == "lin_rec709"
         assert get_working_space("ACEScg").name == "acescg"
         assert get_working_space("Linear Rec.709 (sRGB)").name == "lin_rec709"
-        # The canonical names of phonglab.colourspaces resolve too.
+        # The canonical names of phonglab.spaces resolve too.
         assert get_working_space("Rec.2020").name == "lin_rec2020"
         assert get_working_space("Display P3").name == "lin_p3d65"
 

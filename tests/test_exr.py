@@ -1,4 +1,4 @@
-"""Tests for phonglab.exr, read back with OpenEXR directly and with the exrheader tool."""
+"""Tests for phonglab.io.exr, read back with OpenEXR directly and with the exrheader tool."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import OpenEXR
 import pytest
 
-from phonglab.exr import COMPRESSIONS, REC709_D65_CHROMATICITIES, read_exr, write_exr
+from phonglab.io.exr import COMPRESSIONS, REC709_D65_CHROMATICITIES, read_exr, write_exr
 
 EXRHEADER = shutil.which("exrheader") or (
     "/usr/bin/exrheader" if shutil.os.path.exists("/usr/bin/exrheader") else None

@@ -4,7 +4,7 @@ import numba
 import numpy as np
 import pytest
 
-from phonglab._fastmath import power, select
+from phonglab.shading._fastmath import power, select
 
 
 @numba.njit

@@ -1,4 +1,4 @@
-"""Tests for phonglab.geometry: objects, transforms, mesh loading and nearest-hit tracing."""
+"""Tests for phonglab.geometry.objects: objects, transforms, mesh loading and nearest-hit tracing."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from phonglab.camera import PerspectiveCamera, generate_rays
-from phonglab.geometry import (
+from phonglab.geometry.camera import PerspectiveCamera, generate_rays
+from phonglab.geometry.objects import (
     Box,
     GBuffer,
     Mesh,

@@ -1,4 +1,4 @@
-"""Tests for phonglab.png, checked with pypng and with an independent zlib-level decoder."""
+"""Tests for phonglab.io.png, checked with pypng and with an independent zlib-level decoder."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import png as pypng
 import pytest
 
-from phonglab.display import display_clip, quantize
-from phonglab.png import read_png, write_png
+from phonglab.display.transforms import display_clip, quantize
+from phonglab.io.png import read_png, write_png
 
 with warnings.catch_warnings():
     # colour-science warns at import time about optional plotting dependencies.

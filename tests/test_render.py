@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from phonglab.render import render
-from phonglab.scene import scene_from_dict
+from phonglab.scene.load import scene_from_dict
 
 
 def ortho_scene(objects, lights, materials, width=64, height=64, samples=1, view_height=4.0, **render_keys):

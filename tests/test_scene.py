@@ -6,10 +6,10 @@ import math
 import pytest
 
 from phonglab import Material, PointLight, SpotLight
-from phonglab.camera import OrthographicCamera, PerspectiveCamera
-from phonglab.geometry import Mesh, Plane, Sphere
-from phonglab.materials import GL_MATERIALS
-from phonglab.scene import DEFAULT_SCENE, SCHEMA, SceneError, json_schema, load_scene, scene_from_dict
+from phonglab.geometry.camera import OrthographicCamera, PerspectiveCamera
+from phonglab.geometry.objects import Mesh, Plane, Sphere
+from phonglab.model.materials import GL_MATERIALS
+from phonglab.scene.load import DEFAULT_SCENE, SCHEMA, SceneError, json_schema, load_scene, scene_from_dict
 
 MINIMAL = """
 [camera]

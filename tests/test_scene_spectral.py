@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from phonglab.exr import read_exr
+from phonglab.io.exr import read_exr
 from phonglab.output import write_outputs
 from phonglab.render import render
-from phonglab.scene import DEFAULT_SCENE, SceneError, load_scene, scene_from_dict
-from phonglab.spectra import Spectrum
+from phonglab.scene.load import DEFAULT_SCENE, SceneError, load_scene, scene_from_dict
+from phonglab.spectra.colorimetry import Spectrum
 
 BASE = {
     "render": {"width": 24, "height": 16, "samples": 1, "mode": "spectral"},

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from slides_reference import shade_sample
+from helpers.slides_reference import shade_sample
 
 from phonglab import (
     AmbientLight,
@@ -364,7 +364,7 @@ class TestBadInput:
 @pytest.mark.parametrize("model", [LightModel.slides(), LightModel.slides(two_sided=True)])
 def test_front_facing_has_an_entry_per_sample(model):
     # the kernel reads front_facing[i] for every sample, two-sided or not
-    from phonglab.shading import _front_facing
+    from phonglab.shading.shade import _front_facing
 
     points = np.zeros((1000, 3))
     normals = np.tile([0.0, 0.0, 1.0], (1000, 1))

@@ -1,9 +1,9 @@
-"""Tests for phonglab.spectra: grid, spectrum sources, normalisation, RGB upsampling, bad input."""
+"""Tests for phonglab.spectra.colorimetry: grid, spectrum sources, normalisation, RGB upsampling, bad input."""
 
 import numpy as np
 import pytest
 
-from phonglab.spectra import (
+from phonglab.spectra.colorimetry import (
     Colorimetry,
     SpectralGrid,
     Spectrum,
@@ -15,7 +15,7 @@ from phonglab.spectra import (
     reflectance,
 )
 
-import colour  # noqa: E402  (after phonglab.spectra, which imports colour with its matplotlib warning silenced)
+import colour  # noqa: E402  (after phonglab.spectra.colorimetry, which imports colour with its matplotlib warning silenced)
 
 GRID = SpectralGrid()
 
@@ -221,7 +221,7 @@ class TestColorimetry:
         np.testing.assert_allclose(back, rgb, atol=1e-9)
 
     def test_jakob_is_solved_once_per_colour(self, monkeypatch):
-        import phonglab.spectra as spectra
+        import phonglab.spectra.colorimetry as spectra
 
         calls = []
         solver = spectra.find_coefficients_Jakob2019

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from phonglab import AmbientLight, DirectionalLight, LightModel, Material, PointLight, SpotLight, shade
-from phonglab.shading import ShadingWeights, pack_lights
-from phonglab.spectra import (
+from phonglab.shading.shade import ShadingWeights, pack_lights
+from phonglab.spectra.colorimetry import (
     Colorimetry,
     SpectralGrid,
     SpectralLight,
@@ -21,7 +21,7 @@ from phonglab.spectra import (
     spectral_weights,
 )
 
-import colour  # noqa: E402  (after phonglab.spectra, which imports colour with its matplotlib warning silenced)
+import colour  # noqa: E402  (after phonglab.spectra.colorimetry, which imports colour with its matplotlib warning silenced)
 
 COLORIMETRY = Colorimetry()
 GRID = COLORIMETRY.grid

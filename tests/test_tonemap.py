@@ -1,11 +1,11 @@
-"""Tests for phonglab.tonemap: hand-computed values, colour-hdri as the reference for its operators."""
+"""Tests for phonglab.display.tonemap: hand-computed values, colour-hdri as the reference for its operators."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from phonglab.tonemap import (
+from phonglab.display.tonemap import (
     AGX_MAX_EV,
     AGX_MIN_EV,
     TONEMAPS,

@@ -1,16 +1,24 @@
-"""phonglab: the Phong illumination model of the slides and of OpenGL's fixed-function pipeline, in linear light."""
+"""phonglab: the Phong illumination model of the slides and of OpenGL's fixed-function pipeline, in linear light.
 
+The value objects (lights, materials, the light model) import at once; `shade` and the other shading names
+load the compiled kernel (numba) on first use, so ``import phonglab`` and ``import phonglab.io`` stay light.
+"""
+
+from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
-from .lights import AmbientLight, DirectionalLight, Light, PointLight, SpotLight, light_from_gl
-from .materials import Material
-from .model import LightModel
-from .shading import AOV_NAMES, ShadingWeights, shade
+from .model.light_model import LightModel
+from .model.lights import AmbientLight, DirectionalLight, Light, PointLight, SpotLight, light_from_gl
+from .model.materials import Material
 
 try:
     __version__ = version("phonglab")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
+
+_LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading"}
+"""Public name → the subpackage it is loaded from on first access."""
 
 __all__ = [
     "AmbientLight",
@@ -26,3 +34,16 @@ __all__ = [
     "AOV_NAMES",
     "__version__",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Load the shading names on first use (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

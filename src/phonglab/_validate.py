@@ -1,4 +1,6 @@
-"""Validation helpers shared by the value objects: every error names the parameter and the value."""
+"""The one validator family: ``as_*(value, name)`` returns the checked value or raises an `InputError` whose
+``key`` is ``name`` and whose ``value`` is the value given (callers further out add the file and key prefix
+with `InputError.within`)."""
 
 from __future__ import annotations
 
@@ -7,11 +9,11 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["vector3", "as_triple", "as_direction", "as_scalar", "as_nonnegative", "as_flag", "as_choice"]
+from ._lookup import choose
+from .errors import InputError
 
-
-def _describe(value: object) -> str:
-    return repr(value) if not isinstance(value, np.ndarray) else np.array2string(value, separator=", ")
+__all__ = ["as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_positive", "as_scalar",
+           "as_triple"]
 
 
 def as_triple(value: object, name: str) -> tuple[float, float, float]:
@@ -27,40 +29,38 @@ def as_triple(value: object, name: str) -> tuple[float, float, float]:
 
     Raises
     ------
-    TypeError
-        If ``value`` is not a sequence of three real numbers.
-    ValueError
-        If any component is NaN or infinite.
+    InputError
+        If ``value`` is not a sequence of three real numbers, or a component is NaN or infinite.
     """
     if isinstance(value, (str, bytes)) or not isinstance(value, (Iterable, np.ndarray)):
-        raise TypeError(f"{name}: expected three numbers, got {_describe(value)}")
+        raise InputError("expected three numbers", key=name, value=value)
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected three numbers, got {_describe(value)}") from None
+        raise InputError("expected three numbers", key=name, value=value) from None
     if array.shape != (3,):
-        raise TypeError(f"{name}: expected three numbers, got {_describe(value)}")
+        raise InputError("expected three numbers", key=name, value=value)
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name}: must be finite, got {_describe(value)}")
+        raise InputError("must be finite", key=name, value=value)
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
 def as_direction(value: object, name: str) -> tuple[float, float, float]:
-    """Return ``value`` as a unit-length triple; a zero-length vector raises ``ValueError``."""
+    """Return ``value`` as a unit-length triple; a zero-length vector raises `InputError`."""
     triple = as_triple(value, name)
     length = math.sqrt(sum(c * c for c in triple))
     if length == 0.0 or not math.isfinite(length):
-        raise ValueError(f"{name}: must be a non-zero direction, got {_describe(value)}")
+        raise InputError("must be a non-zero direction", key=name, value=value)
     return (triple[0] / length, triple[1] / length, triple[2] / length)
 
 
 def as_scalar(value: object, name: str) -> float:
     """Return ``value`` as a finite float (``bool`` is rejected)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name}: expected a number, got {_describe(value)}")
+        raise InputError("expected a number", key=name, value=value)
     number = float(value)
     if not math.isfinite(number):
-        raise ValueError(f"{name}: must be finite, got {_describe(value)}")
+        raise InputError("must be finite", key=name, value=value)
     return number
 
 
@@ -68,31 +68,35 @@ def as_nonnegative(value: object, name: str) -> float:
     """Return ``value`` as a finite float ≥ 0."""
     number = as_scalar(value, name)
     if number < 0.0:
-        raise ValueError(f"{name}: must be >= 0, got {_describe(value)}")
+        raise InputError("must be >= 0", key=name, value=value)
     return number
 
 
 def as_flag(value: object, name: str) -> bool:
-    """Return ``value`` if it is a ``bool``; anything else raises ``TypeError``."""
+    """Return ``value`` if it is a ``bool``; anything else raises `InputError`."""
     if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name}: expected true or false, got {_describe(value)}")
+        raise InputError("expected true or false", key=name, value=value)
     return bool(value)
 
 
+def as_positive(value: object, name: str) -> float:
+    """Return ``value`` as a finite float > 0."""
+    number = as_scalar(value, name)
+    if number <= 0.0:
+        raise InputError("must be > 0", key=name, value=value)
+    return number
+
+
+def as_integer(value: object, name: str, minimum: int | None = None) -> int:
+    """Return ``value`` if it is an integer (``bool`` is rejected), at least ``minimum`` if given."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError("expected an integer", key=name, value=value)
+    if minimum is not None and value < minimum:
+        raise InputError(f"must be >= {minimum}", key=name, value=value)
+    return int(value)
+
+
 def as_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of ``choices``."""
-    if not isinstance(value, str) or value not in choices:
-        listed = ", ".join(repr(c) for c in choices)
-        raise ValueError(f"{name}: must be one of {listed}, got {_describe(value)}")
-    return value
-
-
-def vector3(name: str, value: object) -> tuple[float, float, float]:
-    """Return ``value`` as three finite floats or raise ``ValueError`` naming ``name`` (geometry, camera)."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}") from None
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
-    return (float(array[0]), float(array[1]), float(array[2]))
+    """Return ``value`` if it is one of ``choices`` (exactly, or case-insensitively); else an `InputError`
+    that lists them and the close matches."""
+    return choose(value, dict.fromkeys(choices), None, key=name)

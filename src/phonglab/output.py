@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .colourspaces import working_space
-from .display import quantize, to_display
-from .exr import write_exr
-from .png import write_png
+from .spaces import working_space
+from .display.transforms import quantize, to_display
+from .io.exr import write_exr
+from .io.png import write_png
 from .render import AOV_LAYERS, RenderResult
-from .scene import OutputSettings, Scene
+from .scene.load import OutputSettings, Scene
 
 __all__ = ["provenance", "write_outputs", "output_paths"]
 

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Union
 
-from ._validate import as_direction, as_nonnegative, as_scalar, as_triple
+from .._validate import as_direction, as_nonnegative, as_scalar, as_triple
 
 __all__ = [
     "AmbientLight",

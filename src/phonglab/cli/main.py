@@ -13,7 +13,7 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import __version__
+from .. import __version__
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -91,7 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     _display_options(compare, default="reinhard")
 
-    from .batch import add_command
+    from ..batch.jobs import add_command
 
     add_command(commands)
     return parser
@@ -127,14 +127,14 @@ def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
 
 def _load_scene(path: Path | None, overrides: dict[tuple[str, ...], object]):
     """The scene file (default: the built-in one) with ``overrides`` applied."""
-    from .scene import DEFAULT_SCENE, load_scene
+    from ..scene.load import DEFAULT_SCENE, load_scene
 
     return load_scene(DEFAULT_SCENE if path is None else path, overrides)
 
 
 def _render(args: argparse.Namespace) -> int:
-    from .output import write_outputs
-    from .render import render
+    from ..output import write_outputs
+    from ..render import render
 
     scene = _load_scene(args.scene, _overrides(args))
     settings = scene.render
@@ -154,14 +154,14 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from .scene import json_schema
+    from ..scene.load import json_schema
 
     print(json.dumps(json_schema(), indent=2, ensure_ascii=False))
     return EXIT_OK
 
 
 def _displays(args: argparse.Namespace) -> int:
-    from .display import list_displays
+    from ..display.transforms import list_displays
 
     names = list_displays()
     width = max(map(len, names))
@@ -176,8 +176,8 @@ def _display_params(args: argparse.Namespace) -> dict[str, object]:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from .compare import read_render, write_compare
-    from .display import DISPLAYS
+    from ..reports.clamp import read_render, write_compare
+    from ..display.transforms import DISPLAYS
 
     if args.display not in DISPLAYS:
         raise ValueError(f"--display: unknown display {args.display!r}; choose one of: {', '.join(DISPLAYS)}")
@@ -190,13 +190,13 @@ def _compare(args: argparse.Namespace) -> int:
     else:
         scene = _load_scene(args.input, {})
         if args.rgb_vs_spectral:
-            from .compare_spectral import write_rgb_vs_spectral
+            from ..reports.spectral import write_rgb_vs_spectral
 
             paths = write_rgb_vs_spectral(scene, args.output)
             print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
             return EXIT_OK
-        from .output import provenance as scene_provenance
-        from .render import render
+        from ..output import provenance as scene_provenance
+        from ..render import render
 
         result = render(scene, keep_samples=True, progress=_Progress("rendering", True))
         rgb, space, samples = result.rgb, scene.render.colour_space, result.samples

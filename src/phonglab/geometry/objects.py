@@ -31,7 +31,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ._validate import vector3 as _vector3
+from .._validate import as_triple
 
 __all__ = [
     "Transform",
@@ -126,12 +126,12 @@ class Transform:
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "translate", _vector3("translate", self.translate))
-        object.__setattr__(self, "rotate", _vector3("rotate", self.rotate))
+        object.__setattr__(self, "translate", as_triple(self.translate, "translate"))
+        object.__setattr__(self, "rotate", as_triple(self.rotate, "rotate"))
         scale = self.scale
         if np.ndim(scale) == 0:
             scale = (scale, scale, scale)
-        scale = _vector3("scale", scale)
+        scale = as_triple(scale, "scale")
         if any(c == 0.0 for c in scale):
             raise ValueError(f"scale must be non-zero, got {self.scale!r}")
         object.__setattr__(self, "scale", scale)
@@ -189,7 +189,7 @@ class Sphere:
     transform: Transform = field(default_factory=Transform)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _vector3("center", self.center))
+        object.__setattr__(self, "center", as_triple(self.center, "center"))
         object.__setattr__(self, "radius", _positive("radius", self.radius))
         _validate_materials(self)
 
@@ -246,8 +246,8 @@ class Plane:
     transform: Transform = field(default_factory=Transform)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "point", _vector3("point", self.point))
-        normal = np.asarray(_vector3("normal", self.normal))
+        object.__setattr__(self, "point", as_triple(self.point, "point"))
+        normal = np.asarray(as_triple(self.normal, "normal"))
         length = np.linalg.norm(normal)
         if length == 0.0:
             raise ValueError(f"normal must be non-zero, got {self.normal!r}")
@@ -280,7 +280,7 @@ class Box:
     transform: Transform = field(default_factory=Transform)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _vector3("center", self.center))
+        object.__setattr__(self, "center", as_triple(self.center, "center"))
         object.__setattr__(self, "size", _positive_vector("size", self.size, 3))
         _validate_materials(self)
 

@@ -36,7 +36,7 @@ import numpy as np
 import OpenEXR
 from numpy.typing import ArrayLike, NDArray
 
-from ._atomic import atomic_output
+from .atomic import atomic_output
 
 __all__ = [
     "COMPRESSIONS",

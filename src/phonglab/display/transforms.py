@@ -38,7 +38,7 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import colourspaces as _colourspaces
+from .. import spaces as _colourspaces
 from . import tonemap as _tonemap
 
 __all__ = [

@@ -22,10 +22,10 @@ import numba
 import numpy as np
 
 from ._fastmath import like, power, select
-from ._validate import as_direction, as_triple
-from .lights import GL_SPOT_EXPONENT_MAX, AmbientLight, DirectionalLight, PointLight, SpotLight
-from .materials import GL_SHININESS_MAX, Material
-from .model import LightModel
+from .._validate import as_direction, as_triple
+from ..model.lights import GL_SPOT_EXPONENT_MAX, AmbientLight, DirectionalLight, PointLight, SpotLight
+from ..model.materials import GL_SHININESS_MAX, Material
+from ..model.light_model import LightModel
 
 __all__ = ["shade", "ShadingWeights", "rgb_weights", "pack_lights", "AOV_NAMES"]
 

@@ -16,16 +16,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ._toml import read_toml
-from .camera import OrthographicCamera, PerspectiveCamera
-from .geometry import Box, Mesh, Plane, Sphere, Transform, load_mesh
-from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight, gl_spot_factor, light_from_gl
-from .colourspaces import working_space
-from .display import DISPLAYS, ENCODINGS
-from .materials import GL_MATERIALS, Material
-from .model import CLAMP_MODES, SPECULAR_MODELS, LightModel
-from .scene_colours import SpectrumSpec, parse_colour, resolve_colour
-from .spectra import Colorimetry, SpectralGrid, SpectralLight, SpectralMaterial, Spectrum, rgb_of
+from ..io.toml import read_toml
+from ..geometry.camera import OrthographicCamera, PerspectiveCamera
+from ..geometry.objects import Box, Mesh, Plane, Sphere, Transform, load_mesh
+from ..model.lights import AmbientLight, DirectionalLight, PointLight, SpotLight, gl_spot_factor, light_from_gl
+from ..spaces import working_space
+from ..display.transforms import DISPLAYS, ENCODINGS
+from ..model.materials import GL_MATERIALS, Material
+from ..model.light_model import CLAMP_MODES, SPECULAR_MODELS, LightModel
+from .colours import SpectrumSpec, parse_colour, resolve_colour
+from ..spectra.colorimetry import Colorimetry, SpectralGrid, SpectralLight, SpectralMaterial, Spectrum, rgb_of
 
 __all__ = [
     "SceneError",
@@ -39,7 +39,7 @@ __all__ = [
     "DEFAULT_SCENE",
 ]
 
-DEFAULT_SCENE = Path(__file__).parent / "data" / "scenes" / "default.toml"
+DEFAULT_SCENE = Path(__file__).parent.parent / "data" / "scenes" / "default.toml"
 """The built-in default scene (``phonglab render`` with no scene file)."""
 
 

@@ -52,12 +52,12 @@ with warnings.catch_warnings():
         find_coefficients_Jakob2019,
     )
 
-from ._validate import as_nonnegative, as_scalar, as_triple
-from .colourspaces import CHROMATIC_ADAPTATION_TRANSFORMS, WorkingSpace, working_space
-from .lights import AmbientLight, DirectionalLight, PointLight, SpotLight
-from .materials import Material
-from .model import LightModel
-from .shading import ShadingWeights, pack_lights
+from .._validate import as_nonnegative, as_scalar, as_triple
+from ..spaces import CHROMATIC_ADAPTATION_TRANSFORMS, WorkingSpace, working_space
+from ..model.lights import AmbientLight, DirectionalLight, PointLight, SpotLight
+from ..model.materials import Material
+from ..model.light_model import LightModel
+from ..shading.shade import ShadingWeights, pack_lights
 
 __all__ = [
     "OBSERVERS",

@@ -39,8 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import contact
-from ._atomic import atomic_output
-from .display import (
+from ..io.atomic import atomic_output
+from ..display.transforms import (
     HUE_PRESERVING_DISPLAYS,
     WORKING_SPACES,
     decode,
@@ -52,9 +52,9 @@ from .display import (
     quantize,
     to_display,
 )
-from .exr import read_exr, write_exr
-from .png import write_png
-from .tonemap import colour_module, luminance_weights
+from ..io.exr import read_exr, write_exr
+from ..io.png import write_png
+from ..display.tonemap import colour_module, luminance_weights
 
 __all__ = [
     "CHANNELS",

@@ -22,7 +22,7 @@ import numpy as np
 import png as pypng
 from numpy.typing import ArrayLike, NDArray
 
-from ._atomic import atomic_output
+from .atomic import atomic_output
 
 __all__ = ["read_png", "write_png"]
 

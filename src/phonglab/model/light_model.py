@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ._validate import as_choice, as_flag, as_triple
+from .._validate import as_choice, as_flag, as_triple
 
 __all__ = ["LightModel"]
 

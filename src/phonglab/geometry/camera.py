@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import vector3 as _vector3
+from .._validate import as_triple
 
 __all__ = [
     "PerspectiveCamera",
@@ -49,9 +49,9 @@ class _CameraFrame:
     up: tuple[float, float, float]
 
     def _validate_frame(self) -> None:
-        position = _vector3("position", self.position)
-        look_at = _vector3("look_at", self.look_at)
-        up = _vector3("up", self.up)
+        position = as_triple(self.position, "position")
+        look_at = as_triple(self.look_at, "look_at")
+        up = as_triple(self.up, "up")
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "look_at", look_at)
         object.__setattr__(self, "up", up)

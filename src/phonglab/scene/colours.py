@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import spectra
-from ._validate import as_scalar, as_triple
-from .spectra import SpectralGrid, Spectrum
+from ..spectra import colorimetry as spectra
+from .._validate import as_scalar, as_triple
+from ..spectra.colorimetry import SpectralGrid, Spectrum
 
 __all__ = ["SpectrumSpec", "parse_colour", "resolve_colour", "SOURCES"]
 

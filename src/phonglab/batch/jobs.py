@@ -90,8 +90,8 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from ._toml import read_toml
+from .. import __version__
+from ..io.toml import read_toml
 
 __all__ = [
     "JobsError",
@@ -294,7 +294,7 @@ class _Reader:
 
 def _fixed_tables() -> frozenset[tuple[str, ...]]:
     """Scene tables that may be created when an override names a key the scene leaves at its default."""
-    from .scene import SCHEMA
+    from ..scene.load import SCHEMA
 
     tables = set()
     for section in ("render", "camera", "output"):
@@ -305,7 +305,7 @@ def _fixed_tables() -> frozenset[tuple[str, ...]]:
 
 def _load_base_scene(reader: _Reader, ref: Any, where: str) -> tuple[dict[str, Any], str | None, str, str]:
     """Read and validate one scene reference: (document, folder or None, file name, stem)."""
-    from .scene import DEFAULT_SCENE, SceneError, scene_from_dict
+    from ..scene.load import DEFAULT_SCENE, SceneError, scene_from_dict
 
     if not isinstance(ref, str) or not ref:
         raise reader.error(where, f"expected a scene file path or \"default\", got {ref!r}")
@@ -574,7 +574,7 @@ def load_jobs(jobs: str | os.PathLike[str] | Mapping[str, Any], *,
         sweeps over keys the scene lacks, empty sweeps, missing scenes, unsafe or colliding names, values
         the scene schema rejects. The message names the file and the key.
     """
-    from .scene import SceneError, scene_from_dict
+    from ..scene.load import SceneError, scene_from_dict
 
     data, reader = _read_document(jobs, base_folder)
     reader.table(data, "", _TOP_KEYS)
@@ -617,7 +617,7 @@ def load_jobs(jobs: str | os.PathLike[str] | Mapping[str, Any], *,
 
 
 def _builtin_folder() -> Path:
-    from .scene import DEFAULT_SCENE
+    from ..scene.load import DEFAULT_SCENE
 
     return DEFAULT_SCENE.resolve().parent
 
@@ -798,9 +798,9 @@ def render_job(job: Job) -> dict[str, Any]:
     import socket
     import tempfile
 
-    from .output import write_outputs
-    from .render import render
-    from .scene import scene_from_dict
+    from ..output import write_outputs
+    from ..render import render
+    from ..scene.load import scene_from_dict
 
     result: dict[str, Any] = {"worker": {"host": socket.gethostname(), "pid": os.getpid()},
                               "phonglab_version": __version__, "warnings": [], "timings": {}}
@@ -1037,7 +1037,7 @@ def glob_escape(text: str) -> str:
 
 
 def _write_files(outdir: Path, job: Job, files: Mapping[str, bytes]) -> dict[str, dict[str, Any]]:
-    from ._atomic import atomic_output
+    from ..io.atomic import atomic_output
 
     outputs = {}
     for kind in _OUTPUT_KINDS:

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_output
-from .colourspaces import working_space
+from ..io.atomic import atomic_output
+from ..spaces import working_space
 from .contact import Panel, contact_sheet, false_colour, scale_legend
-from .display import quantize, to_display
-from .exr import write_exr
-from .png import write_png
-from .render import render
-from .scene import Scene, SceneError
+from ..display.transforms import quantize, to_display
+from ..io.exr import write_exr
+from ..io.png import write_png
+from ..render import render
+from ..scene.load import Scene, SceneError
 
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message=".*related API features are not available")

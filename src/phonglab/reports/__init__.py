@@ -1,0 +1,2 @@
+"""Reports: the clamp comparison, the spectral comparison and the contact sheets they draw."""
+
