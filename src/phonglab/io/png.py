@@ -1,21 +1,35 @@
-"""sRGB PNG output and input of display-encoded images.
+"""PNG output and input of display-encoded images.
 
-:func:`write_png` writes integer code values it is given (quantize with
-:func:`phonglab.display.quantize` first) as 8- or 16-bit RGB, tagged with an
-``sRGB`` chunk (rendering intent 0, perceptual) plus the compatibility ``gAMA``
-and ``cHRM`` chunks the PNG specification recommends alongside it, and
-provenance as text chunks. Chunk order: ``IHDR``, ``sRGB``, ``gAMA``, ``cHRM``,
-text chunks, ``IDAT``, ``IEND``. The file is written to a temporary name and
-renamed into place. :func:`read_png` reads such files back.
+:func:`write_png` writes the integer code values it is given (quantize with
+:func:`phonglab.display.quantize` first) as 8- or 16-bit RGB with its own
+encoder: each row gets the PNG filter (None, Sub, Up, Average or Paeth) whose
+output has the smallest sum of absolute values (libpng's heuristic), and the
+filtered rows are deflated with zlib. The colour chunks say how the values
+are encoded:
+
+==============  ==========================  ============================================
+encoding        ``cICP`` (H.273 codes)      classic chunks (for decoders without cICP)
+==============  ==========================  ============================================
+``srgb``        1 / 13 / 0 / 1              ``sRGB`` (perceptual), ``gAMA`` 1/2.2, ``cHRM``
+``gamma2.2``    1 / 4 / 0 / 1               ``gAMA`` 1/2.2, Rec. 709 ``cHRM``
+``display-p3``  12 / 13 / 0 / 1             ``gAMA`` 1/2.2, P3-D65 ``cHRM``
+==============  ==========================  ============================================
+
+``cICP`` (PNG third edition) takes precedence over the classic chunks in the
+decoders that read it (Chromium, OpenImageIO 3), so they show the pixels
+exactly; the ``sRGB`` chunk is written only where the curve is sRGB's with
+Rec. 709 primaries. Provenance goes into text chunks. Chunk order: ``IHDR``,
+``cICP``, ``sRGB``, ``gAMA``, ``cHRM``, text chunks, ``IDAT``, ``IEND``. The
+file is written to a temporary name and renamed into place. :func:`read_png`
+reads such files back.
 """
 
 from __future__ import annotations
 
-import io
 import os
 import struct
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .atomic import atomic_output
 
-__all__ = ["read_png", "write_png"]
+__all__ = ["ENCODING_TAGS", "read_png", "write_png"]
 
 #: Rendering intent stored in the sRGB chunk: 0 = perceptual.
 SRGB_RENDERING_INTENT = 0
@@ -33,9 +47,33 @@ SRGB_GAMA = 45455
 #: cHRM values recommended with sRGB (D65 white, Rec. 709 primaries), x and y in
 #: units of 1e-5: white, red, green, blue.
 SRGB_CHRM = (31270, 32900, 64000, 33000, 30000, 60000, 15000, 6000)
+#: cHRM of Display P3 (P3 primaries, D65 white), in units of 1e-5.
+P3_D65_CHRM = (31270, 32900, 68000, 32000, 26500, 69000, 15000, 6000)
+#: zlib level of the IDAT stream (libpng's default).
+ZLIB_LEVEL = 6
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _BITS = {np.dtype(np.uint8): 8, np.dtype(np.uint16): 16}
 _TEXT_CHUNKS = (b"tEXt", b"zTXt", b"iTXt")
+
+
+def _cicp(primaries: int, transfer: int) -> tuple[bytes, bytes]:
+    """A ``cICP`` chunk: H.273 colour primaries and transfer characteristics, RGB (matrix 0), full range."""
+    return b"cICP", bytes([primaries, transfer, 0, 1])
+
+
+def _chrm(values: tuple[int, ...]) -> tuple[bytes, bytes]:
+    return b"cHRM", struct.pack(">8I", *values)
+
+
+_GAMA = (b"gAMA", struct.pack(">I", SRGB_GAMA))
+
+ENCODING_TAGS: dict[str, list[tuple[bytes, bytes]]] = {
+    "srgb": [_cicp(1, 13), (b"sRGB", bytes([SRGB_RENDERING_INTENT])), _GAMA, _chrm(SRGB_CHRM)],
+    "gamma2.2": [_cicp(1, 4), _GAMA, _chrm(SRGB_CHRM)],
+    "display-p3": [_cicp(12, 13), _GAMA, _chrm(P3_D65_CHRM)],
+}
+"""Encoding name → the colour chunks `write_png` puts before the pixels (see the module docstring)."""
 
 
 def _check_image(encoded_uint: ArrayLike) -> tuple[NDArray, int]:
@@ -86,50 +124,78 @@ def _text_chunk(key: str, value: str) -> tuple[bytes, bytes]:
         return b"iTXt", keyword + b"\0\0\0\0\0" + value.encode("utf-8")
 
 
-P3_D65_CHRM = (31270, 32900, 68000, 32000, 26500, 69000, 15000, 6000)
-"""cHRM of Display P3 (P3 primaries, D65 white), in units of 1e-5."""
-
-ENCODING_TAGS = ("srgb", "gamma2.2", "display-p3")
-"""The encodings `write_png` can tag."""
-
-
-def _colour_chunks(encoding: str = "srgb") -> list[tuple[bytes, bytes]]:
-    """The colour chunks for ``encoding``: ``sRGB`` + ``gAMA`` + ``cHRM`` for the piecewise sRGB curve; for a
-    pure 2.2 power only ``gAMA`` (1/2.2) and Rec.709 ``cHRM``; for Display P3 (sRGB curve, P3-D65 primaries)
-    ``gAMA`` (the curve's 1/2.2 approximation, PNG has no exact tag without an ICC profile) and P3 ``cHRM``."""
-    if encoding == "srgb":
-        return [
-            (b"sRGB", bytes([SRGB_RENDERING_INTENT])),
-            (b"gAMA", struct.pack(">I", SRGB_GAMA)),
-            (b"cHRM", struct.pack(">8I", *SRGB_CHRM)),
-        ]
-    if encoding == "gamma2.2":
-        return [(b"gAMA", struct.pack(">I", SRGB_GAMA)), (b"cHRM", struct.pack(">8I", *SRGB_CHRM))]
-    if encoding == "display-p3":
-        return [(b"gAMA", struct.pack(">I", SRGB_GAMA)), (b"cHRM", struct.pack(">8I", *P3_D65_CHRM))]
-    raise ValueError(f"encoding: must be one of {', '.join(ENCODING_TAGS)}, got {encoding!r}")
+def _colour_chunks(encoding: str) -> list[tuple[bytes, bytes]]:
+    """The colour chunks for ``encoding``, one of `ENCODING_TAGS`."""
+    try:
+        return ENCODING_TAGS[encoding]
+    except (KeyError, TypeError):
+        listed = ", ".join(ENCODING_TAGS)
+        raise ValueError(f"encoding: must be one of {listed}, got {encoding!r}") from None
 
 
-def _encode_plain(array: NDArray, bits: int) -> bytes:
-    """Encode ``array`` as a PNG with only the chunks pypng writes."""
-    height, width, _ = array.shape
-    writer = pypng.Writer(width, height, greyscale=False, alpha=False, bitdepth=bits)
-    buffer = io.BytesIO()
-    writer.write(buffer, array.reshape(height, width * 3))
-    return buffer.getvalue()
+_BYTE_COST = np.minimum(np.arange(256), 256 - np.arange(256)).astype(np.uint16)
+"""|b| of a filtered byte b read as a signed int8: the cost libpng's filter heuristic sums."""
 
 
-def _insert_before_idat(
-    chunks: Iterable[tuple[bytes, bytes]], extra: list[tuple[bytes, bytes]]
-) -> list[tuple[bytes, bytes]]:
-    """Return ``chunks`` with ``extra`` inserted just before the first IDAT."""
-    out: list[tuple[bytes, bytes]] = []
-    for kind, data in chunks:
-        if kind == b"IDAT" and extra:
-            out.extend(extra)
-            extra = []
-        out.append((kind, data))
+def _paeth(left: NDArray[np.uint8], up: NDArray[np.uint8], upper_left: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """The Paeth predictor (PNG specification 9.4), elementwise on bytes."""
+    a, b, c = (x.astype(np.int16) for x in (left, up, upper_left))
+    estimate = a + b - c
+    distance_left = np.abs(estimate - a)
+    distance_up = np.abs(estimate - b)
+    distance_corner = np.abs(estimate - c)
+    use_left = (distance_left <= distance_up) & (distance_left <= distance_corner)
+    return np.where(use_left, a, np.where(distance_up <= distance_corner, b, c)).astype(np.uint8)
+
+
+def _filtered_rows(rows: NDArray[np.uint8], bpp: int) -> NDArray[np.uint8]:
+    """Filter each row with the PNG filter whose output has the smallest sum of absolute (signed) bytes.
+
+    Parameters
+    ----------
+    rows : numpy.ndarray, shape (H, B), uint8
+        The raw scanlines (B bytes each, big-endian samples).
+    bpp : int
+        Bytes per complete pixel (3 for 8-bit RGB, 6 for 16-bit RGB): the distance of the "left" byte.
+
+    Returns
+    -------
+    numpy.ndarray, shape (H, B + 1), uint8
+        Each row prefixed with its filter type byte, as the IDAT stream holds them.
+    """
+    left = np.zeros_like(rows)
+    left[:, bpp:] = rows[:, :-bpp]
+    up = np.zeros_like(rows)
+    up[1:] = rows[:-1]
+    upper_left = np.zeros_like(rows)
+    upper_left[1:, bpp:] = rows[:-1, :-bpp]
+    average = ((left.astype(np.uint16) + up) >> 1).astype(np.uint8)
+    # uint8 arithmetic wraps modulo 256, as the filters are defined.
+    candidates = (rows, rows - left, rows - up, rows - average, rows - _paeth(left, up, upper_left))
+    cost = np.stack([_BYTE_COST[c].sum(axis=1, dtype=np.uint32) for c in candidates])
+    choice = np.argmin(cost, axis=0)
+    out = np.empty((rows.shape[0], rows.shape[1] + 1), np.uint8)
+    out[:, 0] = choice
+    for kind, candidate in enumerate(candidates):
+        chosen = choice == kind
+        out[chosen, 1:] = candidate[chosen]
     return out
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    """One PNG chunk: length, type, data, CRC-32 of type and data."""
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def _encode(array: NDArray, bits: int, extra: list[tuple[bytes, bytes]]) -> bytes:
+    """The whole PNG file: signature, IHDR, ``extra`` chunks, one IDAT, IEND."""
+    height, width, _ = array.shape
+    samples = array.astype(">u2" if bits == 16 else np.uint8, copy=False)
+    rows = np.ascontiguousarray(samples).view(np.uint8).reshape(height, -1)
+    idat = zlib.compress(_filtered_rows(rows, 3 * bits // 8).tobytes(), ZLIB_LEVEL)
+    header = struct.pack(">IIBBBBB", width, height, bits, 2, 0, 0, 0)  # colour type 2: RGB
+    chunks = [(b"IHDR", header), *extra, (b"IDAT", idat), (b"IEND", b"")]
+    return _PNG_SIGNATURE + b"".join(_chunk(kind, data) for kind, data in chunks)
 
 
 def write_png(
@@ -146,14 +212,14 @@ def write_png(
     path : str or os.PathLike
         Destination file; written atomically (temporary name, then rename).
     encoded_uint : array_like, shape (H, W, 3), uint8 or uint16
-        sRGB-encoded code values; the dtype sets the bit depth (8 or 16).
+        Encoded code values; the dtype sets the bit depth (8 or 16).
         Row 0 is the top of the image.
     text : mapping of str to str, optional
         Provenance, one text chunk per item: ``tEXt`` where the value is
         Latin-1, ``iTXt`` (UTF-8) otherwise. Keywords are 1-79 Latin-1
         characters.
     encoding : {"srgb", "gamma2.2", "display-p3"}, optional
-        How the code values are encoded, for the colour chunks (see `_colour_chunks`).
+        How the code values are encoded, for the colour chunks (`ENCODING_TAGS`).
 
     Returns
     -------
@@ -169,10 +235,9 @@ def write_png(
     """
     array, bits = _check_image(encoded_uint)
     extra = _colour_chunks(encoding) + [_text_chunk(k, v) for k, v in (text or {}).items()]
-    chunks = pypng.Reader(bytes=_encode_plain(array, bits)).chunks()
-    tagged = _insert_before_idat(chunks, extra)
-    with atomic_output(path) as tmp, open(tmp, "wb") as stream:
-        pypng.write_chunks(stream, tagged)
+    data = _encode(array, bits, extra)
+    with atomic_output(path) as tmp:
+        Path(tmp).write_bytes(data)
     return Path(path)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+from pathlib import Path
 import warnings
 import zlib
 
@@ -172,11 +173,12 @@ class TestWritePng:
         write_png(path, np.full((2, 2, 3), 7, np.uint8))
         before = path.read_bytes()
 
-        def broken(stream, chunks):
-            stream.write(SIGNATURE + b"partial")
+        def broken(self, data):
+            with open(self, "wb") as stream:
+                stream.write(data[:20])
             raise OSError("device full")
 
-        monkeypatch.setattr(pypng, "write_chunks", broken)
+        monkeypatch.setattr(Path, "write_bytes", broken)
         with pytest.raises(OSError, match="device full"):
             write_png(path, np.full((2, 2, 3), 200, np.uint8))
         assert path.read_bytes() == before
@@ -245,3 +247,68 @@ class TestReadPng:
         path.write_bytes(bytes(data))
         with pytest.raises(ValueError, match=r"bad\.png"):
             read_png(path)
+
+
+def _smooth_image(height: int = 120, width: int = 160) -> np.ndarray:
+    """(H, W, 3) linear RGB like a render: smooth shading, a few hard edges and a little noise."""
+    y, x = np.mgrid[0:height, 0:width] / max(height, width)
+    shading = 0.5 + 0.5 * np.cos(6 * x) * np.sin(4 * y)
+    disc = ((x - 0.5) ** 2 + (y - 0.4) ** 2 < 0.04).astype(float)
+    rgb = np.stack([shading, 0.6 * shading + 0.3 * disc, 0.2 + 0.1 * disc], axis=-1)
+    return rgb + np.random.default_rng(7).normal(0.0, 0.002, rgb.shape)
+
+
+def _oiio_write(path: Path, codes: np.ndarray) -> None:
+    import OpenImageIO as oiio
+
+    output = oiio.ImageOutput.create(str(path))
+    kind = oiio.UINT16 if codes.dtype == np.uint16 else oiio.UINT8
+    output.open(str(path), oiio.ImageSpec(codes.shape[1], codes.shape[0], 3, kind))
+    output.write_image(codes)
+    output.close()
+
+
+class TestEncoderAndTags:
+    @pytest.mark.parametrize(
+        ("encoding", "cicp", "oiio_space", "has_srgb"),
+        [("srgb", (1, 13, 0, 1), "srgb_rec709_scene", True),
+         ("gamma2.2", (1, 4, 0, 1), "g22_rec709_scene", False),
+         ("display-p3", (12, 13, 0, 1), "srgb_p3d65_scene", False)],
+    )
+    def test_cicp_read_by_openimageio(self, tmp_path, encoding, cicp, oiio_space, has_srgb):
+        import OpenImageIO as oiio
+
+        codes = quantize(display_clip(_smooth_image(8, 9)), 16)
+        path = write_png(tmp_path / "a.png", codes, encoding=encoding)
+        chunks = _chunks(path.read_bytes())
+        kinds = [k for k, _ in chunks]
+        assert tuple(dict(chunks)[b"cICP"]) == cicp
+        assert kinds.index(b"cICP") < kinds.index(b"IDAT")
+        assert (b"sRGB" in kinds) == has_srgb
+        image = oiio.ImageInput.open(str(path))
+        try:
+            assert image.spec().getattribute("oiio:ColorSpace") == oiio_space
+            assert np.array_equal(image.read_image(format=oiio.UINT16), codes)
+        finally:
+            image.close()
+
+    def test_every_filter_type_round_trips(self, tmp_path, bits):
+        rng = np.random.default_rng(3)
+        smooth = quantize(display_clip(_smooth_image(40, 50)), bits)
+        noise = rng.integers(0, 2**bits, (10, 50, 3)).astype(smooth.dtype)
+        flat = np.full((10, 50, 3), 2 ** (bits - 1), smooth.dtype)
+        codes = np.concatenate([smooth, noise, flat, smooth[::-1, ::-1]])
+        path = write_png(tmp_path / "a.png", codes)
+        data = path.read_bytes()
+        raw = zlib.decompress(b"".join(p for k, p in _chunks(data) if k == b"IDAT"))
+        stride = codes.shape[1] * 3 * bits // 8 + 1
+        used = {raw[y * stride] for y in range(codes.shape[0])}
+        assert used == {0, 1, 2, 3, 4}
+        assert np.array_equal(_decode_rgb(data), codes)
+        assert np.array_equal(read_png(path)[0], codes)
+
+    def test_16_bit_size_close_to_libpng(self, tmp_path):
+        codes = quantize(display_clip(_smooth_image(240, 320)), 16)
+        ours = write_png(tmp_path / "ours.png", codes).stat().st_size
+        _oiio_write(tmp_path / "libpng.png", codes)
+        assert ours <= 1.2 * (tmp_path / "libpng.png").stat().st_size
