@@ -295,3 +295,25 @@ class TestExrheader:
         out = subprocess.run([EXRHEADER, str(path)], capture_output=True, text=True, check=True).stdout
         assert "    R, 16-bit floating-point, sampling 1 1" in out
         assert "compression (type compression): piz" in out
+
+
+class TestColourInteropID:
+    @pytest.mark.parametrize("interop_id", ["lin_rec709_scene", "lin_ap1_scene", "lin_rec2020_scene",
+                                            "lin_p3d65_scene"])
+    def test_openimageio_reads_it_as_its_colour_space(self, tmp_path, interop_id):
+        import OpenImageIO as oiio
+
+        path = write_exr(tmp_path / "a.exr", np.ones((2, 3, 3), np.float32), interop_id=interop_id)
+        image = oiio.ImageInput.open(str(path))
+        try:
+            assert image.spec().getattribute("oiio:ColorSpace") == interop_id
+        finally:
+            image.close()
+
+    def test_none_writes_no_attribute(self, tmp_path):
+        path = write_exr(tmp_path / "a.exr", np.ones((2, 3, 3), np.float32), interop_id=None)
+        assert "colorInteropID" not in read_exr(path)[1]
+
+    def test_reserved_for_provenance(self, tmp_path):
+        with pytest.raises(ValueError, match="colorInteropID"):
+            write_exr(tmp_path / "a.exr", np.ones((2, 3, 3), np.float32), attributes={"colorInteropID": "x"})

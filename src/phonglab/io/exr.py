@@ -3,7 +3,9 @@
 :func:`write_exr` writes exactly what it is given: unclamped linear RGB as the
 separate channels ``R``, ``G``, ``B`` (float32, or half on request), optional
 extra layers (per-term AOVs, normals, depth, masks), the ``chromaticities``
-attribute, a ``colourSpace`` string attribute and any provenance strings. The
+attribute, the ``colorInteropID`` string attribute (the OCIO/OpenImageIO interop ID
+of the colour space, e.g. ``lin_rec709_scene``), a ``colourSpace`` string attribute
+and any provenance strings. The
 file is written to a temporary name and renamed into place, so a failure never
 leaves a partial file. :func:`read_exr` reads such files (and ordinary RGB EXRs)
 back.
@@ -78,6 +80,7 @@ _RESERVED_ATTRIBUTES = frozenset(
         "channels", "compression", "dataWindow", "displayWindow", "lineOrder",
         "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "type",
         "tiles", "name", "version", "chunkCount", "chromaticities", "colourSpace",
+        "colorInteropID",
     }
 )
 #: Channel names sorted first, in this order, when a layer is read back.
@@ -212,6 +215,7 @@ def write_exr(
     compression: str = "zip",
     chromaticities: Sequence[float] = REC709_D65_CHROMATICITIES,
     colour_space: str = "lin_rec709",
+    interop_id: str | None = "lin_rec709_scene",
     attributes: Mapping[str, str] | None = None,
     layers: Layers | None = None,
 ) -> Path:
@@ -239,6 +243,12 @@ def write_exr(
     colour_space : str, optional
         Name of the RGB space, stored in the ``colourSpace`` string attribute.
         Default ``"lin_rec709"``.
+    interop_id : str or None, optional
+        The colour space's OCIO/OpenImageIO interop ID (``lin_rec709_scene``,
+        ``lin_ap1_scene``, ``lin_rec2020_scene``, ``lin_p3d65_scene``), stored
+        in the ``colorInteropID`` string attribute that OpenImageIO 3 reads as
+        ``oiio:ColorSpace``; ``None`` writes no such attribute. It must name
+        the same space as ``chromaticities``.
     attributes : mapping of str to str, optional
         Provenance (scene file, version, command line...), stored as string
         attributes. Names used by the EXR format itself are rejected.
@@ -269,6 +279,7 @@ def write_exr(
         "type": OpenEXR.scanlineimage,
         "chromaticities": _chromaticities(chromaticities),
         "colourSpace": str(colour_space),
+        **({"colorInteropID": str(interop_id)} if interop_id else {}),
         **_provenance(attributes),
     }
     channels = {name: np.ascontiguousarray(pixels[..., i]) for i, name in enumerate(_RGB)}
