@@ -317,3 +317,43 @@ class TestColourInteropID:
     def test_reserved_for_provenance(self, tmp_path):
         with pytest.raises(ValueError, match="colorInteropID"):
             write_exr(tmp_path / "a.exr", np.ones((2, 3, 3), np.float32), attributes={"colorInteropID": "x"})
+
+
+class TestLayersForCompositing:
+    @staticmethod
+    def _layers(height=4, width=5):
+        rng = np.random.default_rng(5)
+        position = (10.0 + rng.random((height, width, 3))).astype(np.float32)
+        return {"A": (np.full((height, width), 0.5, np.float32), None),
+                "diffuse": (rng.random((height, width, 3)).astype(np.float32), ("R", "G", "B")),
+                "P": (position, ("X", "Y", "Z")), "Z": (position[..., 2], None)}
+
+    def test_half_keeps_float_layers_exact(self, tmp_path):
+        layers = self._layers()
+        path = write_exr(tmp_path / "a.exr", np.ones((4, 5, 3), np.float32), half=True, layers=layers,
+                         float_layers=("P", "Z"))
+        _, _, back = read_exr(path)
+        assert back["P"][0].dtype == np.float32 and back["Z"][0].dtype == np.float32
+        np.testing.assert_array_equal(back["P"][0], layers["P"][0])
+        assert back["diffuse"][0].dtype == np.float16 and back["A"][0].dtype == np.float16
+
+    def test_two_parts_round_trip_and_read_by_openimageio(self, tmp_path):
+        import OpenImageIO as oiio
+
+        layers = self._layers()
+        rgb = np.full((4, 5, 3), 0.25, np.float32)
+        path = write_exr(tmp_path / "a.exr", rgb, layers=layers, parts=True, interop_id="lin_ap1_scene")
+        back_rgb, _, back = read_exr(path)
+        np.testing.assert_array_equal(back_rgb, rgb)
+        for name, (array, _) in layers.items():
+            np.testing.assert_array_equal(back[name][0].reshape(array.shape), array)
+        image = oiio.ImageInput.open(str(path))
+        try:
+            assert image.spec().channelnames == ("R", "G", "B", "A")
+            assert image.spec().alpha_channel == 3
+            assert image.spec().getattribute("oiio:ColorSpace") == "lin_ap1_scene"
+            assert image.seek_subimage(1, 0)
+            assert set(image.spec().channelnames) == {"diffuse.R", "diffuse.G", "diffuse.B", "P.X", "P.Y", "P.Z", "Z"}
+            assert image.spec().z_channel >= 0
+        finally:
+            image.close()

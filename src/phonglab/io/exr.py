@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +74,7 @@ COMPRESSIONS: dict[str, OpenEXR.Compression] = {
 HALF_MAX = float(np.finfo(np.float16).max)
 
 _RGB = ("R", "G", "B")
+_BEAUTY = ("R", "G", "B", "A")
 #: Header attributes that write_exr sets itself; provenance may not override them.
 _RESERVED_ATTRIBUTES = frozenset(
     {
@@ -188,16 +189,17 @@ def _layer_channels(
     return {full: np.ascontiguousarray(data[..., i]) for i, full in enumerate(full_names)}
 
 
-def _to_half(channels: dict[str, NDArray]) -> tuple[dict[str, NDArray], int]:
+def _to_half(channels: dict[str, NDArray], keep_float: Collection[str]) -> tuple[dict[str, NDArray], int]:
     """Convert float32 channels to float16, clamping finite magnitudes above 65504.
 
+    Channels of the layers in ``keep_float`` (``"P"`` covers ``P.X`` …, ``"Z"`` the bare ``Z``) stay float32.
     Returns the converted channels and how many values were clamped. Infinite
     values (allowed in layers, e.g. background depth) stay infinite.
     """
     converted = {}
     clamped = 0
     for name, data in channels.items():
-        if data.dtype != np.float32:
+        if data.dtype != np.float32 or _split_channel(name)[0] in keep_float:
             converted[name] = data
             continue
         over = np.isfinite(data) & (np.abs(data) > HALF_MAX)
@@ -218,8 +220,10 @@ def write_exr(
     interop_id: str | None = "lin_rec709_scene",
     attributes: Mapping[str, str] | None = None,
     layers: Layers | None = None,
+    float_layers: Collection[str] = (),
+    parts: bool = False,
 ) -> Path:
-    """Write scene-linear RGB (and optional layers) to a single-part scanline EXR.
+    """Write scene-linear RGB (and optional layers) to a scanline EXR, single-part or two-part.
 
     Parameters
     ----------
@@ -257,7 +261,16 @@ def write_exr(
         docstring. Example: ``{"diffuse": (d, ("R", "G", "B")),
         "N": (n, ("X", "Y", "Z")), "Z": (depth, None)}`` gives the channels
         ``diffuse.R``, ``diffuse.G``, ``diffuse.B``, ``N.X``, ``N.Y``,
-        ``N.Z`` and ``Z``. Float layers may hold ±inf but not NaN.
+        ``N.Z`` and ``Z``. Float layers may hold ±inf but not NaN. A bare
+        ``A`` layer is the alpha channel of the RGB.
+    float_layers : collection of str, optional
+        Layers that stay float32 when ``half`` is set: data such as positions,
+        normals and depth, which half precision would round (``P`` off by
+        0.002 at 10 world units).
+    parts : bool, optional
+        Write two parts, ``beauty`` (``R``, ``G``, ``B`` and ``A``) and
+        ``aovs`` (every other layer), so a reader of the picture alone does
+        not decode the layers. Both parts carry the same attributes.
 
     Returns
     -------
@@ -274,7 +287,7 @@ def write_exr(
         If ``rgb`` is not floating point or an attribute is not a str.
     """
     pixels = _check_rgb(rgb)
-    header = {
+    header: dict[str, object] = {
         "compression": _compression(compression),
         "type": OpenEXR.scanlineimage,
         "chromaticities": _chromaticities(chromaticities),
@@ -289,7 +302,7 @@ def write_exr(
                 raise ValueError(f"layer {layer!r}: channel {full!r} already exists")
             channels[full] = data
     if half:
-        channels, clamped = _to_half(channels)
+        channels, clamped = _to_half(channels, frozenset(float_layers))
         if clamped:
             warnings.warn(
                 f"{clamped} value{'s' if clamped != 1 else ''} outside the half-float "
@@ -297,10 +310,20 @@ def write_exr(
                 RuntimeWarning,
                 stacklevel=2,
             )
-    exr = OpenEXR.File(header, channels)
+    exr = _exr_file(header, channels, parts)
     with atomic_output(path) as tmp:
         exr.write(str(tmp))
     return Path(path)
+
+
+def _exr_file(header: dict[str, object], channels: dict[str, NDArray], parts: bool) -> OpenEXR.File:
+    """One part holding every channel, or the parts ``beauty`` (R, G, B, A) and ``aovs`` (the rest)."""
+    beauty = {name: data for name, data in channels.items() if name in _BEAUTY}
+    aovs = {name: data for name, data in channels.items() if name not in _BEAUTY}
+    if not parts or not aovs:
+        return OpenEXR.File(header, channels)
+    return OpenEXR.File([OpenEXR.Part(dict(header, name=name), part, name)
+                         for name, part in (("beauty", beauty), ("aovs", aovs))])
 
 
 def _split_channel(name: str) -> tuple[str, str | None]:
@@ -355,13 +378,13 @@ def read_exr(
     Returns
     -------
     rgb : numpy.ndarray, shape (H, W, 3), float32
-        The ``R``, ``G``, ``B`` channels of the first part (half promoted to float32).
+        The ``R``, ``G``, ``B`` channels (half promoted to float32).
     header : dict
         The first part's header attributes as OpenEXR returns them
         (``chromaticities`` a tuple of 8 floats, ``colourSpace`` and provenance
         strings, ``compression`` an :class:`OpenEXR.Compression`, ...).
     layers : dict
-        The other channels, ``{layer: (array (H, W, k), channel_names)}``, as
+        The other channels of every part, ``{layer: (array (H, W, k), channel_names)}``, as
         accepted by :func:`write_exr`; ``channel_names`` is ``None`` for a bare
         channel (such as ``Z``), whose array has k = 1. Channel order within a
         layer is R, G, B, A, X, Y, Z, then alphabetical. Dtypes are as stored
@@ -382,7 +405,7 @@ def read_exr(
     try:
         exr = OpenEXR.File(source, separate_channels=True)
         header = dict(exr.header())
-        pixels = {name: channel.pixels for name, channel in exr.channels().items()}
+        pixels = {name: channel.pixels for part in exr.parts for name, channel in part.channels.items()}
     except Exception as error:  # OpenEXR raises bare RuntimeError/Exception on corrupt data
         detail = " ".join(str(error).split())
         raise ValueError(f"{source}: cannot read EXR ({detail})") from error
