@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import struct
-from pathlib import Path
 import warnings
 import zlib
+from pathlib import Path
 
 import numpy as np
 import png as pypng
@@ -146,7 +146,7 @@ class TestWritePng:
         write_png(tmp_path / "a.png", np.zeros((1, 1, 3), np.uint8), text={"Title": "Φong → sRGB"})
         chunks = _chunks((tmp_path / "a.png").read_bytes())
         itxt = [p for k, p in chunks if k == b"iTXt"]
-        assert itxt == [b"Title\x00\x00\x00\x00\x00" + "Φong → sRGB".encode("utf-8")]
+        assert itxt == [b"Title\x00\x00\x00\x00\x00" + "Φong → sRGB".encode()]
 
     @pytest.mark.parametrize("key", ["", " lead", "trail ", "two  spaces", "x" * 80, "tab\there", "κ"])
     def test_bad_keyword(self, tmp_path, key):
