@@ -1,5 +1,8 @@
-"""One choose-by-name for every registry: exact name, then case-insensitive name or alias, else an
-`InputError` that lists the close matches ("did you mean …?") and the valid names."""
+"""One choose-by-name for every registry.
+
+The exact name, then the case-insensitive name or alias, else an `InputError` that lists the close matches
+("did you mean …?") and the valid names.
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
-"""The one validator family: ``as_*(value, name)`` returns the checked value or raises an `InputError` whose
-``key`` is ``name`` and whose ``value`` is the value given (callers further out add the file and key prefix
-with `InputError.within`)."""
+"""The one validator family.
+
+``as_*(value, name)`` returns the checked value or raises an `InputError` whose ``key`` is ``name`` and whose
+``value`` is the value given (callers further out add the file and key prefix with `InputError.within`).
+"""
 
 from __future__ import annotations
 
@@ -12,37 +14,46 @@ import numpy as np
 from ._lookup import choose
 from .errors import InputError
 
-__all__ = ["as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_positive", "as_scalar",
-           "as_triple"]
+__all__ = ["as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_numbers", "as_positive",
+           "as_scalar", "as_string", "as_triple"]
 
 
-def as_triple(value: object, name: str) -> tuple[float, float, float]:
-    """Return ``value`` as a tuple of three finite floats.
+def as_numbers(value: object, name: str, length: int) -> tuple[float, ...]:
+    """Return ``value`` as a tuple of ``length`` finite floats.
 
     Parameters
     ----------
     value
-        A sequence or array of three real numbers (a scalar is not accepted: colours and positions are
+        A sequence or array of ``length`` real numbers (a scalar is not accepted: colours and positions are
         triples, and silently broadcasting a scalar hides mistakes).
     name
-        The parameter name used in error messages.
+        The parameter name, the error's ``key``.
+    length
+        How many numbers.
 
     Raises
     ------
     InputError
-        If ``value`` is not a sequence of three real numbers, or a component is NaN or infinite.
+        If ``value`` is not a sequence of ``length`` real numbers, or a component is NaN or infinite.
     """
+    reason = f"expected an array of {length} numbers"
     if isinstance(value, (str, bytes)) or not isinstance(value, (Iterable, np.ndarray)):
-        raise InputError("expected three numbers", key=name, value=value)
+        raise InputError(reason, key=name, value=value)
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InputError("expected three numbers", key=name, value=value) from None
-    if array.shape != (3,):
-        raise InputError("expected three numbers", key=name, value=value)
+        raise InputError(reason, key=name, value=value) from None
+    if array.shape != (length,):
+        raise InputError(reason, key=name, value=value)
     if not np.all(np.isfinite(array)):
         raise InputError("must be finite", key=name, value=value)
-    return (float(array[0]), float(array[1]), float(array[2]))
+    return tuple(float(c) for c in array)
+
+
+def as_triple(value: object, name: str) -> tuple[float, float, float]:
+    """Return ``value`` as a tuple of three finite floats (`as_numbers` with ``length=3``)."""
+    x, y, z = as_numbers(value, name, 3)
+    return (x, y, z)
 
 
 def as_direction(value: object, name: str) -> tuple[float, float, float]:
@@ -96,7 +107,16 @@ def as_integer(value: object, name: str, minimum: int | None = None) -> int:
     return int(value)
 
 
+def as_string(value: object, name: str) -> str:
+    """Return ``value`` if it is a ``str``; anything else raises `InputError`."""
+    if not isinstance(value, str):
+        raise InputError("expected a string", key=name, value=value)
+    return value
+
+
 def as_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of ``choices`` (exactly, or case-insensitively); else an `InputError`
-    that lists them and the close matches."""
+    """Return the one of ``choices`` that ``value`` names (exactly, or case-insensitively).
+
+    Anything else raises an `InputError` that lists ``choices`` and the close matches.
+    """
     return choose(value, dict.fromkeys(choices), None, key=name)

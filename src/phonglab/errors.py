@@ -33,8 +33,11 @@ NO_VALUE: Final = _NoValue()
 """Marks an `InputError` that has no offending value to show (a missing key, a whole file)."""
 
 def join_key(prefix: str | None, key: str | None) -> str | None:
-    """Join two key paths: ``("lights[2]", "cutoff")`` → ``"lights[2].cutoff"``, ``("lights", "[2]")`` →
-    ``"lights[2]"``; either may be ``None`` or empty."""
+    """Join two key paths.
+
+    ``("lights[2]", "cutoff")`` → ``"lights[2].cutoff"``, ``("lights", "[2]")`` → ``"lights[2]"``; either
+    may be ``None`` or empty.
+    """
     if not prefix:
         return key or None
     if not key:
@@ -43,8 +46,11 @@ def join_key(prefix: str | None, key: str | None) -> str | None:
 
 
 def describe_value(value: object) -> str:
-    """The value as an error message shows it: ``repr`` for Python values, a compact list for arrays and
-    floats written the way a TOML file would hold them (``nan``, ``inf``)."""
+    """Return the value as an error message shows it.
+
+    ``repr`` for Python values, a compact list for arrays, and non-finite floats written the way a TOML file
+    holds them (``nan``, ``inf``).
+    """
     if isinstance(value, np.ndarray):
         return np.array2string(value, separator=", ", threshold=12)
     if isinstance(value, float) and not math.isfinite(value):

@@ -1,4 +1,7 @@
-"""Kept so that ``phonglab.materials.GL_MATERIALS`` (documented) keeps importing; the code is `phonglab.model.materials`."""
+"""Kept so that ``phonglab.materials.GL_MATERIALS`` (documented) keeps importing.
+
+The code is `phonglab.model.materials`.
+"""
 
 from .model.materials import GL_MATERIALS, GL_SHININESS_MAX, Material
 

@@ -1,18 +1,18 @@
 """The Phong model's value objects: lights, materials and the global light model (presets, GL limits)."""
 
+from .light_model import LightModel
 from .lights import (
-    AmbientLight,
-    DirectionalLight,
-    PointLight,
-    SpotLight,
-    Light,
-    light_from_gl,
-    gl_spot_factor,
     GL_SPOT_EXPONENT_MAX,
     NO_CUTOFF,
+    AmbientLight,
+    DirectionalLight,
+    Light,
+    PointLight,
+    SpotLight,
+    gl_spot_factor,
+    light_from_gl,
 )
-from .materials import Material, GL_SHININESS_MAX, GL_MATERIALS
-from .light_model import LightModel
+from .materials import GL_MATERIALS, GL_SHININESS_MAX, Material
 
 __all__ = [
     "AmbientLight",

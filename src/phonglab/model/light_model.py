@@ -1,10 +1,14 @@
-"""The light model: which variant of the Phong equation is evaluated, and its two presets."""
+"""The light model: which variant of the Phong equation is evaluated, its two presets and OpenGL's limits."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from .._validate import as_choice, as_flag, as_triple
+from ..errors import InputError
+from .lights import GL_SPOT_EXPONENT_MAX, SpotLight, gl_range_error
+from .materials import GL_SHININESS_MAX, Material
 
 __all__ = ["LightModel"]
 
@@ -35,8 +39,14 @@ class LightModel:
     clamp
         ``"none"``: scene-linear HDR output. ``"final"``: the colour is clamped to [0, 1], as OpenGL does.
     gl_limits
-        True: shininess and spot exponents above 128 raise ``ValueError`` when shading, as
-        ``glMaterialf``/``glLightf`` raise ``GL_INVALID_VALUE``.
+        True: shininess above `GL_SHININESS_MAX` and spot exponents above `GL_SPOT_EXPONENT_MAX` are errors
+        (`check_material`, `check_light`), as ``glMaterialf``/``glLightf`` raise ``GL_INVALID_VALUE``. The
+        spot cut-off's GL range ([0, 90] or 180) is `SpotLight`'s own, under every model.
+
+    Raises
+    ------
+    InputError
+        Keyed by the parameter name (``"two_sided"``) for a value of the wrong type or outside its range.
     """
 
     global_ambient: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -48,22 +58,27 @@ class LightModel:
     gl_limits: bool = False
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "global_ambient", as_triple(self.global_ambient, "LightModel.global_ambient"))
-        as_choice(self.specular, "LightModel.specular", SPECULAR_MODELS)
-        as_choice(self.clamp, "LightModel.clamp", CLAMP_MODES)
+        object.__setattr__(self, "global_ambient", as_triple(self.global_ambient, "global_ambient"))
+        object.__setattr__(self, "specular", as_choice(self.specular, "specular", SPECULAR_MODELS))
+        object.__setattr__(self, "clamp", as_choice(self.clamp, "clamp", CLAMP_MODES))
         for name in ("local_viewer", "two_sided", "separate_specular", "gl_limits"):
-            as_flag(getattr(self, name), f"LightModel.{name}")
+            as_flag(getattr(self, name), name)
 
     @classmethod
-    def slides(cls, **changes: object) -> "LightModel":
-        """The slide model exactly: Phong reflection vector, viewer at the eye position, no clamp (HDR),
-        no global ambient unless given."""
-        return replace(cls(), **changes)
+    def slides(cls, **changes: object) -> LightModel:
+        """Return the slide model exactly, with ``changes`` applied.
+
+        Phong reflection vector, viewer at the eye position, no clamp (HDR), no global ambient unless given.
+        """
+        return replace(cls(), **changes)  # type: ignore[arg-type]
 
     @classmethod
-    def opengl(cls, **changes: object) -> "LightModel":
-        """OpenGL 2.1 fixed-function lighting (§2.14.1) with GL's defaults: Blinn half vector, infinite
-        viewer, one-sided, single colour, global ambient 0.2, final clamp to [0, 1], GL parameter limits."""
+    def opengl(cls, **changes: object) -> LightModel:
+        """Return OpenGL 2.1 fixed-function lighting (§2.14.1) with GL's defaults, with ``changes`` applied.
+
+        Blinn half vector, infinite viewer, one-sided, single colour, global ambient 0.2, final clamp to
+        [0, 1], GL parameter limits.
+        """
         preset = cls(
             global_ambient=(0.2, 0.2, 0.2),
             specular="blinn",
@@ -73,11 +88,52 @@ class LightModel:
             clamp="final",
             gl_limits=True,
         )
-        return replace(preset, **changes)
+        return replace(preset, **changes)  # type: ignore[arg-type]
 
-    def replace(self, **changes: object) -> "LightModel":
+    def replace(self, **changes: object) -> LightModel:
         """Return a copy with ``changes`` applied (validated again)."""
-        return replace(self, **changes)
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    def check_material(self, material: Material) -> None:
+        """Check ``material`` against OpenGL's limits where ``gl_limits`` is set.
+
+        Raises
+        ------
+        InputError
+            With ``key="shininess"``, for a shininess above `GL_SHININESS_MAX`.
+        """
+        if self.gl_limits and material.shininess > GL_SHININESS_MAX:
+            raise gl_range_error("shininess", material.shininess, GL_SHININESS_MAX)
+
+    def check_light(self, light: object) -> None:
+        """Check ``light`` against OpenGL's limits where ``gl_limits`` is set.
+
+        Raises
+        ------
+        InputError
+            With ``key="exponent"``, for a `SpotLight` whose exponent is above `GL_SPOT_EXPONENT_MAX`.
+        """
+        if self.gl_limits and isinstance(light, SpotLight) and light.exponent > GL_SPOT_EXPONENT_MAX:
+            raise gl_range_error("exponent", light.exponent, GL_SPOT_EXPONENT_MAX)
+
+    def check_limits(self, materials: Iterable[Material], lights: Iterable[object]) -> None:
+        """Apply `check_material` and `check_light` to every one of ``materials`` and ``lights``.
+
+        Raises
+        ------
+        InputError
+            Keyed ``materials[i].shininess`` or ``lights[i].exponent``.
+        """
+        for index, material in enumerate(materials):
+            try:
+                self.check_material(material)
+            except InputError as error:
+                raise error.within(f"materials[{index}]") from None
+        for index, light in enumerate(lights):
+            try:
+                self.check_light(light)
+            except InputError as error:
+                raise error.within(f"lights[{index}]") from None
 
     @property
     def flags(self) -> dict[str, object]:

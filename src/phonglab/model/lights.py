@@ -8,10 +8,12 @@ cone's half-angle δ.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
-from typing import Union
+from typing import Self
 
-from .._validate import as_direction, as_nonnegative, as_scalar, as_triple
+from .._validate import as_direction, as_integer, as_nonnegative, as_scalar, as_triple
+from ..errors import InputError
 
 __all__ = [
     "AmbientLight",
@@ -23,6 +25,7 @@ __all__ = [
     "gl_spot_factor",
     "GL_SPOT_EXPONENT_MAX",
     "NO_CUTOFF",
+    "gl_range_error",
 ]
 
 GL_SPOT_EXPONENT_MAX = 128.0
@@ -35,32 +38,37 @@ _BLACK = (0.0, 0.0, 0.0)
 _WHITE = (1.0, 1.0, 1.0)
 
 
-def _check_attenuation(value: object, owner: str) -> tuple[float, float, float]:
-    k_c, k_l, k_q = as_triple(value, f"{owner}.attenuation")
+def gl_range_error(key: str, value: object, maximum: float) -> InputError:
+    """The error OpenGL's ``GL_INVALID_VALUE`` stands for: ``key`` outside [0, ``maximum``]."""
+    return InputError(f"must be in [0, {maximum:g}] for OpenGL (GL_INVALID_VALUE)", key=key, value=value)
+
+
+def _check_attenuation(value: object) -> tuple[float, float, float]:
+    k_c, k_l, k_q = as_triple(value, "attenuation")
     for symbol, k in (("k_c", k_c), ("k_l", k_l), ("k_q", k_q)):
         if k < 0.0:
-            raise ValueError(f"{owner}.attenuation: {symbol} must be >= 0, got {value!r}")
+            raise InputError(f"{symbol} must be >= 0", key="attenuation", value=value)
     if k_c == 0.0 and k_l == 0.0 and k_q == 0.0:
-        raise ValueError(f"{owner}.attenuation: k_c + k_l d + k_q d^2 is zero everywhere, got {value!r}")
+        raise InputError("k_c + k_l d + k_q d^2 is zero everywhere", key="attenuation", value=value)
     return (k_c, k_l, k_q)
 
 
 def _check_cutoff(value: object, name: str) -> float:
     cutoff = as_scalar(value, name)
     if not (0.0 <= cutoff <= 90.0 or cutoff == NO_CUTOFF):
-        raise ValueError(f"{name}: must be in [0, 90] or 180, got {value!r}")
+        raise InputError("must be in [0, 90] or 180", key=name, value=value)
     return cutoff
 
 
-def _check_intensities(light: object, owner: str) -> None:
+def _check_intensities(light: object) -> None:
     for name in ("ambient", "diffuse", "specular"):
-        object.__setattr__(light, name, as_triple(getattr(light, name), f"{owner}.{name}"))
+        object.__setattr__(light, name, as_triple(getattr(light, name), name))
 
 
 class _Replaceable:
-    def replace(self, **changes: object):
+    def replace(self, **changes: object) -> Self:
         """Return a copy with ``changes`` applied (validated again)."""
-        return replace(self, **changes)
+        return replace(self, **changes)  # type: ignore[type-var]
 
 
 @dataclass(frozen=True)
@@ -76,7 +84,7 @@ class AmbientLight(_Replaceable):
     colour: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "colour", as_triple(self.colour, "AmbientLight.colour"))
+        object.__setattr__(self, "colour", as_triple(self.colour, "colour"))
 
 
 @dataclass(frozen=True)
@@ -98,8 +106,8 @@ class DirectionalLight(_Replaceable):
     specular: tuple[float, float, float] = _WHITE
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "direction", as_direction(self.direction, "DirectionalLight.direction"))
-        _check_intensities(self, "DirectionalLight")
+        object.__setattr__(self, "direction", as_direction(self.direction, "direction"))
+        _check_intensities(self)
 
 
 @dataclass(frozen=True)
@@ -124,9 +132,9 @@ class PointLight(_Replaceable):
     attenuation: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", as_triple(self.position, "PointLight.position"))
-        _check_intensities(self, "PointLight")
-        object.__setattr__(self, "attenuation", _check_attenuation(self.attenuation, "PointLight"))
+        object.__setattr__(self, "position", as_triple(self.position, "position"))
+        _check_intensities(self)
+        object.__setattr__(self, "attenuation", _check_attenuation(self.attenuation))
 
 
 @dataclass(frozen=True)
@@ -140,9 +148,11 @@ class SpotLight(_Replaceable):
     direction
         Spot axis s, the direction the light points (any non-zero length; stored normalised).
     cutoff
-        Cone half-angle δ in degrees, in [0, 90], or 180 for no cone (then the spot factor is 1).
+        Cone half-angle δ in degrees, in [0, 90], or 180 for no cone (then the spot factor is 1): the range
+        ``glLightf(GL_SPOT_CUTOFF)`` accepts, so it holds under every light model.
     exponent
-        Spot exponent τ ≥ 0 (OpenGL accepts at most 128, enforced by ``LightModel.opengl()``).
+        Spot exponent τ ≥ 0 (OpenGL accepts at most 128, which `LightModel.check_light` enforces under
+        ``gl_limits``).
     attenuation
         (k_c, k_l, k_q), as for `PointLight`.
     ambient, diffuse, specular
@@ -159,26 +169,26 @@ class SpotLight(_Replaceable):
     specular: tuple[float, float, float] = _WHITE
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", as_triple(self.position, "SpotLight.position"))
-        object.__setattr__(self, "direction", as_direction(self.direction, "SpotLight.direction"))
-        object.__setattr__(self, "cutoff", _check_cutoff(self.cutoff, "SpotLight.cutoff"))
-        object.__setattr__(self, "exponent", as_nonnegative(self.exponent, "SpotLight.exponent"))
-        object.__setattr__(self, "attenuation", _check_attenuation(self.attenuation, "SpotLight"))
-        _check_intensities(self, "SpotLight")
+        object.__setattr__(self, "position", as_triple(self.position, "position"))
+        object.__setattr__(self, "direction", as_direction(self.direction, "direction"))
+        object.__setattr__(self, "cutoff", _check_cutoff(self.cutoff, "cutoff"))
+        object.__setattr__(self, "exponent", as_nonnegative(self.exponent, "exponent"))
+        object.__setattr__(self, "attenuation", _check_attenuation(self.attenuation))
+        _check_intensities(self)
 
     @property
     def cos_cutoff(self) -> float:
-        """cos δ; -1 for the 180° "no cone" value."""
+        """The cosine of δ; -1 for the 180° "no cone" value."""
         return -1.0 if self.cutoff == NO_CUTOFF else math.cos(math.radians(self.cutoff))
 
 
-Light = Union[AmbientLight, DirectionalLight, PointLight, SpotLight]
+Light = AmbientLight | DirectionalLight | PointLight | SpotLight
 
 
-def _gl_range(value: float, name: str, low: float, high: float) -> float:
+def _gl_range(value: object, name: str, maximum: float) -> float:
     number = as_scalar(value, name)
-    if not low <= number <= high:
-        raise ValueError(f"{name}: must be in [{low:g}, {high:g}] (GL_INVALID_VALUE), got {value!r}")
+    if not 0.0 <= number <= maximum:
+        raise gl_range_error(name, value, maximum)
     return number
 
 
@@ -228,58 +238,55 @@ def light_from_gl(
     P_pli V = −(x, y, z)/‖(x, y, z)‖: the same at every point. It is folded into the returned light's
     intensities (0 outside the cone, (−d·s)^τ inside).
     """
-    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
-        raise ValueError(f"index: must be an integer >= 0, got {index!r}")
-    default = _WHITE if index == 0 else _BLACK
-    diffuse = default if diffuse is None else diffuse
-    specular = default if specular is None else specular
+    default = _WHITE if as_integer(index, "index", minimum=0) == 0 else _BLACK
+    colours = {"ambient": ambient, "diffuse": default if diffuse is None else diffuse,
+               "specular": default if specular is None else specular}
     x, y, z, w = _homogeneous(position)
-    exponent = _gl_range(spot_exponent, "spot_exponent", 0.0, GL_SPOT_EXPONENT_MAX)
+    exponent = _gl_range(spot_exponent, "spot_exponent", GL_SPOT_EXPONENT_MAX)
     cutoff = _check_cutoff(spot_cutoff, "spot_cutoff")
-    attenuation = tuple(
-        as_nonnegative(k, name)
-        for k, name in (
-            (constant_attenuation, "constant_attenuation"),
-            (linear_attenuation, "linear_attenuation"),
-            (quadratic_attenuation, "quadratic_attenuation"),
-        )
+    attenuation = (
+        as_nonnegative(constant_attenuation, "constant_attenuation"),
+        as_nonnegative(linear_attenuation, "linear_attenuation"),
+        as_nonnegative(quadratic_attenuation, "quadratic_attenuation"),
     )
     if w == 0.0:
-        towards = as_direction((x, y, z), "position")
+        tx, ty, tz = as_direction((x, y, z), "position")
         factor = gl_spot_factor(position, spot_direction, cutoff, exponent)
-        scale = lambda c: tuple(factor * v for v in as_triple(c, "colour"))  # noqa: E731
-        return DirectionalLight(
-            direction=tuple(-c for c in towards),
-            ambient=scale(ambient),
-            diffuse=scale(diffuse),
-            specular=scale(specular),
-        )
+        scaled = {name: _scaled(as_triple(colour, name), factor) for name, colour in colours.items()}
+        return DirectionalLight(direction=(-tx, -ty, -tz), **scaled)
     where = (x / w, y / w, z / w)
+    ambient, diffuse, specular = colours["ambient"], colours["diffuse"], colours["specular"]
     if cutoff == NO_CUTOFF:
         return PointLight(where, ambient, diffuse, specular, attenuation)
     return SpotLight(where, spot_direction, cutoff, exponent, attenuation, ambient, diffuse, specular)
 
 
+def _scaled(colour: tuple[float, float, float], factor: float) -> tuple[float, float, float]:
+    return (factor * colour[0], factor * colour[1], factor * colour[2])
+
+
 def _homogeneous(position: object) -> tuple[float, float, float, float]:
-    try:
-        values = tuple(position)  # type: ignore[arg-type]
-    except TypeError:
-        raise TypeError(f"position: expected (x, y, z, w), got {position!r}") from None
+    if isinstance(position, (str, bytes)) or not isinstance(position, Iterable):
+        raise InputError("expected (x, y, z, w)", key="position", value=position)
+    values = tuple(position)
     if len(values) != 4:
-        raise TypeError(f"position: expected (x, y, z, w), got {position!r}")
-    return tuple(as_scalar(v, "position") for v in values)  # type: ignore[return-value]
+        raise InputError("expected (x, y, z, w)", key="position", value=position)
+    x, y, z, w = (as_scalar(v, "position") for v in values)
+    return (x, y, z, w)
 
 
-def gl_spot_factor(position, spot_direction, spot_cutoff: float, spot_exponent: float) -> float:
-    """The factor `light_from_gl` folds into the colours of a w = 0 light: GL 2.1's spot factor with
-    P_pli V = −(x, y, z), the same at every point (1 for a positional light or cut-off 180, whose spot is
-    evaluated per sample)."""
+def gl_spot_factor(position: object, spot_direction: object, spot_cutoff: float, spot_exponent: float) -> float:
+    """Return the factor `light_from_gl` folds into the colours of a w = 0 light.
+
+    That is GL 2.1's spot factor with P_pli V = −(x, y, z), the same at every point; 1 for a positional light
+    or cut-off 180, whose spot is evaluated per sample. Arguments as for `light_from_gl`.
+    """
     x, y, z, w = _homogeneous(position)
     if w != 0.0 or spot_cutoff == NO_CUTOFF:
         return 1.0
     towards = as_direction((x, y, z), "position")
     s = as_direction(spot_direction, "spot_direction")
-    cosine = -sum(a * b for a, b in zip(towards, s))
+    cosine = -sum(a * b for a, b in zip(towards, s, strict=True))
     if cosine < math.cos(math.radians(spot_cutoff)):
         return 0.0
-    return max(cosine, 0.0) ** spot_exponent
+    return float(max(cosine, 0.0) ** spot_exponent)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 from .._validate import as_nonnegative, as_triple
 
@@ -28,27 +28,30 @@ class Material:
         Emitted radiance E, linear RGB. OpenGL's default (0, 0, 0).
     shininess
         Specular exponent σ ≥ 0 (dimensionless). OpenGL's default 0; OpenGL accepts at most 128, which
-        ``LightModel.opengl()`` enforces when shading.
+        `LightModel.check_material` enforces under ``gl_limits`` (scene loading and `shade` call it).
     """
 
     ambient: tuple[float, float, float] = (0.2, 0.2, 0.2)
     diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
     specular: tuple[float, float, float] = (0.0, 0.0, 0.0)
     emission: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    shininess: float = field(default=0.0)
+    shininess: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("ambient", "diffuse", "specular", "emission"):
-            object.__setattr__(self, name, as_triple(getattr(self, name), f"Material.{name}"))
-        object.__setattr__(self, "shininess", as_nonnegative(self.shininess, "Material.shininess"))
+            object.__setattr__(self, name, as_triple(getattr(self, name), name))
+        object.__setattr__(self, "shininess", as_nonnegative(self.shininess, "shininess"))
 
-    def replace(self, **changes: object) -> "Material":
+    def replace(self, **changes: object) -> Material:
         """Return a copy with ``changes`` applied (validated again)."""
-        return replace(self, **changes)
+        return replace(self, **changes)  # type: ignore[arg-type]
 
 
-def _gl(ambient, diffuse, specular, shininess_fraction):
-    return Material(ambient=ambient, diffuse=diffuse, specular=specular, shininess=128.0 * shininess_fraction)
+_Triple = tuple[float, float, float]
+
+
+def _gl(ambient: _Triple, diffuse: _Triple, specular: _Triple, shininess_fraction: float) -> Material:
+    return Material(ambient, diffuse, specular, shininess=GL_SHININESS_MAX * shininess_fraction)
 
 
 GL_MATERIALS: dict[str, Material] = {

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from phonglab import AmbientLight, DirectionalLight, PointLight, SpotLight, light_from_gl
+from phonglab.errors import InputError
 
 
 class TestValueObjects:
@@ -21,31 +22,42 @@ class TestValueObjects:
     def test_replace_validates(self):
         light = SpotLight((0, 0, 0))
         assert light.replace(cutoff=10).cutoff == 10
-        with pytest.raises(ValueError, match="SpotLight.cutoff"):
+        with pytest.raises(InputError) as caught:
             light.replace(cutoff=120)
+        assert (caught.value.key, caught.value.value) == ("cutoff", 120)
 
     @pytest.mark.parametrize(
-        ("build", "message"),
+        ("build", "key", "reason"),
         [
-            (lambda: PointLight((0, np.nan, 0)), r"PointLight.position: must be finite"),
-            (lambda: DirectionalLight((0, 0, 0)), r"DirectionalLight.direction: must be a non-zero direction"),
-            (lambda: PointLight((0, 0, 0), attenuation=(1, -1, 0)), r"PointLight.attenuation: k_l must be >= 0"),
-            (lambda: PointLight((0, 0, 0), attenuation=(0, 0, 0)), r"zero everywhere"),
-            (lambda: SpotLight((0, 0, 0), cutoff=120), r"SpotLight.cutoff: must be in \[0, 90\] or 180, got 120"),
-            (lambda: SpotLight((0, 0, 0), cutoff=-1), r"SpotLight.cutoff"),
-            (lambda: SpotLight((0, 0, 0), exponent=-2), r"SpotLight.exponent: must be >= 0"),
-            (lambda: SpotLight((0, 0, 0), exponent=math.inf), r"SpotLight.exponent: must be finite"),
-            (lambda: AmbientLight((1, 1, math.inf)), r"AmbientLight.colour: must be finite"),
+            (lambda: PointLight((0, np.nan, 0)), "position", "must be finite"),
+            (lambda: DirectionalLight((0, 0, 0)), "direction", "must be a non-zero direction"),
+            (lambda: PointLight((0, 0, 0), attenuation=(1, -1, 0)), "attenuation", "k_l must be >= 0"),
+            (lambda: PointLight((0, 0, 0), attenuation=(0, 0, 0)), "attenuation",
+             "k_c + k_l d + k_q d^2 is zero everywhere"),
+            (lambda: SpotLight((0, 0, 0), cutoff=120), "cutoff", "must be in [0, 90] or 180"),
+            (lambda: SpotLight((0, 0, 0), cutoff=-1), "cutoff", "must be in [0, 90] or 180"),
+            (lambda: SpotLight((0, 0, 0), exponent=-2), "exponent", "must be >= 0"),
+            (lambda: SpotLight((0, 0, 0), exponent=math.inf), "exponent", "must be finite"),
+            (lambda: AmbientLight((1, 1, math.inf)), "colour", "must be finite"),
         ],
     )
-    def test_bad_values(self, build, message):
-        with pytest.raises(ValueError, match=message):
+    def test_bad_values_name_the_parameter(self, build, key, reason):
+        with pytest.raises(InputError) as caught:
             build()
+        assert (caught.value.key, caught.value.reason, caught.value.source) == (key, reason, None)
+        assert str(caught.value).startswith(f"{key}: {reason}, got ")
+
+    def test_error_carries_the_value(self):
+        with pytest.raises(InputError) as caught:
+            SpotLight((0, 0, 0), cutoff=120)
+        assert caught.value.value == 120
+        assert str(caught.value) == "cutoff: must be in [0, 90] or 180, got 120"
 
     @pytest.mark.parametrize("value", ["red", 1.0, (1, 2), [[1, 2, 3]]])
     def test_bad_triples(self, value):
-        with pytest.raises(TypeError, match="PointLight.diffuse: expected three numbers"):
+        with pytest.raises(InputError, match="^diffuse: expected an array of 3 numbers") as caught:
             PointLight((0, 0, 0), diffuse=value)
+        assert caught.value.value is value
 
     def test_cos_cutoff(self):
         assert SpotLight((0, 0, 0), cutoff=60).cos_cutoff == pytest.approx(0.5)
@@ -86,21 +98,22 @@ class TestLightFromGl:
         assert outside.diffuse == (0.0, 0.0, 0.0)
 
     @pytest.mark.parametrize(
-        ("kwargs", "message"),
+        ("kwargs", "key", "reason"),
         [
-            ({"spot_exponent": 129}, r"spot_exponent: must be in \[0, 128\]"),
-            ({"spot_exponent": -1}, r"spot_exponent"),
-            ({"spot_cutoff": 91}, r"spot_cutoff: must be in \[0, 90\] or 180, got 91"),
-            ({"linear_attenuation": -0.1}, r"linear_attenuation: must be >= 0"),
-            ({"position": (0, 0, 0, 0)}, r"position: must be a non-zero direction"),
-            ({"position": (0, 0, np.nan, 1)}, r"position: must be finite"),
-            ({"index": -1}, r"index"),
+            ({"spot_exponent": 129}, "spot_exponent", "must be in [0, 128] for OpenGL (GL_INVALID_VALUE)"),
+            ({"spot_exponent": -1}, "spot_exponent", "must be in [0, 128] for OpenGL (GL_INVALID_VALUE)"),
+            ({"spot_cutoff": 91}, "spot_cutoff", "must be in [0, 90] or 180"),
+            ({"linear_attenuation": -0.1}, "linear_attenuation", "must be >= 0"),
+            ({"position": (0, 0, 0, 0)}, "position", "must be a non-zero direction"),
+            ({"position": (0, 0, np.nan, 1)}, "position", "must be finite"),
+            ({"position": (0, 0, 1)}, "position", "expected (x, y, z, w)"),
+            ({"position": 3}, "position", "expected (x, y, z, w)"),
+            ({"index": -1}, "index", "must be >= 0"),
+            ({"index": 1.0}, "index", "expected an integer"),
+            ({"position": (0, 0, 1, 0), "diffuse": (1, 1)}, "diffuse", "expected an array of 3 numbers"),
         ],
     )
-    def test_gl_invalid_values(self, kwargs, message):
-        with pytest.raises(ValueError, match=message):
+    def test_gl_invalid_values(self, kwargs, key, reason):
+        with pytest.raises(InputError) as caught:
             light_from_gl(**kwargs)
-
-    def test_position_must_be_homogeneous(self):
-        with pytest.raises(TypeError, match=r"position: expected \(x, y, z, w\)"):
-            light_from_gl(position=(0, 0, 1))
+        assert (caught.value.key, caught.value.reason) == (key, reason)
