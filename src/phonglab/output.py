@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .spaces import working_space
-from .display.transforms import quantize, to_display
+from .display import quantize, to_display
 from .io.exr import write_exr
 from .io.png import write_png
 from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
+from .spaces import WorkingSpace, working_space
 
 __all__ = ["provenance", "write_outputs", "output_paths"]
 
@@ -57,7 +57,7 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    code_values = display_code_values(result.rgb, settings, space.name)  # may reject an OCIO view: nothing written yet
+    code_values = display_code_values(result.rgb, settings, space)  # may reject an OCIO view: nothing written yet
     outdir.mkdir(parents=True, exist_ok=True)
     layers = {name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}
     write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
@@ -69,9 +69,11 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     return exr_path, png_path
 
 
-def display_code_values(rgb: np.ndarray, settings: OutputSettings, working_space_name: str) -> np.ndarray:
-    """(H, W, 3) scene-linear working-space RGB → PNG code values (uint8/uint16) through the display
-    transform, encoding, optional seeded dither and quantisation that ``settings`` name."""
-    encoded = to_display(rgb, settings.display, ev=settings.exposure, working_space=working_space_name,
+def display_code_values(rgb: np.ndarray, settings: OutputSettings, space: WorkingSpace) -> np.ndarray:
+    """(H, W, 3) scene-linear RGB in ``space`` → PNG code values (uint8/uint16).
+
+    Through the display transform, encoding, optional seeded dither and quantisation that ``settings`` name.
+    """
+    encoded = to_display(rgb, settings.display, ev=settings.exposure, working_space=space,
                          encoding=settings.encoding, **dict(settings.display_options))
     return quantize(encoded, settings.png_bits, dither_seed=settings.dither_seed)

@@ -1,78 +1,87 @@
-"""Working colour spaces: linear RGB spaces by name, XYZ <-> RGB with chromatic adaptation, EXR metadata.
+"""THE table of working colour spaces: one object per space, from which every name, tag and matrix is read.
 
-A working space is where the renderer's triples live: the kernel multiplies and adds them, and the EXR writer
-stores them with the space's ``chromaticities``. All spaces here are *linear* (scene-referred, no transfer
-function); 1.0 is the slides' unit intensity and the space's white is RGB (1, 1, 1).
+A working space is where the renderer's triples live: the kernel multiplies and adds them, the display
+converts them to a display's primaries, and the EXR writer tags them. All spaces here are *linear*
+(scene-referred, no transfer function); 1.0 is the slides' unit intensity and the space's white is RGB (1, 1, 1).
 
-XYZ values are relative: the adopted white has Y = 1 (not 100). When the white of the XYZ values (the scene
-white, e.g. the XYZ of the illuminant the scene was integrated under) differs from the space's whitepoint, a
-von Kries chromatic adaptation transform (Bradford by default, CAT02 selectable) maps the scene white onto
-the space's white before the RGB matrix, so the scene white becomes RGB (1, 1, 1) exactly.
+Each `WorkingSpace` holds its canonical name, aliases, OCIO/OIIO interop ID (``lin_rec709_scene``…), the
+colour-science key of the same space, its primaries and whitepoint, and the name written to EXR headers (the
+name the ACES OpenColorIO configurations use). Every matrix is derived here, in numpy, from those primaries:
+
+- RGB → XYZ is the normalised primary matrix (SMPTE RP 177), so the whitepoint is RGB (1, 1, 1);
+- XYZ values are relative (the adopted white has Y = 1); when their white differs from the space's, a von Kries
+  transform (Bradford by default, CAT02 selectable) adapts it onto the space's white first;
+- RGB → RGB matrices (`matrix_RGB_to_RGB`) take the source white to the target white, and their rows are
+  normalised to sum to 1, so a grey stays exactly a grey through any chain of conversions.
+
+Nothing else in phonglab keeps a table of spaces: the display encodings' primaries are entries of this table
+(sRGB for ``srgb`` and ``gamma2.2``, Display P3 for ``display-p3``).
 """
 
 from __future__ import annotations
 
-import difflib
-import warnings
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
+from typing import Final
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore")  # colour warns that matplotlib is missing
-    import colour
+from ._lookup import choose
+from .errors import InputError
 
 __all__ = [
-    "matrix_RGB_to_RGB",
-    "WorkingSpace",
-    "working_space",
-    "WORKING_SPACES",
-    "WORKING_SPACE_ALIASES",
     "CHROMATIC_ADAPTATION_TRANSFORMS",
     "DEFAULT_WORKING_SPACE",
+    "RGB_to_RGB",
+    "WORKING_SPACES",
+    "WorkingSpace",
+    "matrix_RGB_to_RGB",
     "matrix_chromatic_adaptation",
+    "working_space",
 ]
 
-DEFAULT_WORKING_SPACE = "sRGB"
+Matrix = NDArray[np.float64]
 
-WORKING_SPACES = {
-    "sRGB": ("sRGB", "Linear Rec.709 (sRGB)"),
-    "ACEScg": ("ACEScg", "ACEScg"),
-    "Rec.2020": ("ITU-R BT.2020", "Linear Rec.2020"),
-    "Display P3": ("Display P3", "Linear P3-D65"),
+DEFAULT_WORKING_SPACE: Final = "sRGB"
+"""Canonical name of the default working space: linear Rec. 709 / sRGB primaries, D65."""
+
+_CONE_RESPONSES: Final[dict[str, Matrix]] = {
+    "Bradford": np.array([[0.8951, 0.2664, -0.1614], [-0.7502, 1.7135, 0.0367], [0.0389, -0.0685, 1.0296]]),
+    "CAT02": np.array([[0.7328, 0.4296, -0.1624], [-0.7036, 1.6975, 0.0061], [0.0030, 0.0136, 0.9834]]),
 }
-"""Canonical working-space name -> (colour-science ``RGB_COLOURSPACES`` key, colour-space name written to the
-EXR header; the names the ACES OpenColorIO configurations use for these linear spaces)."""
+"""XYZ → cone-response matrices of the von Kries transforms (Lam 1985 / Bradford; CIECAM02's CAT02)."""
 
-WORKING_SPACE_ALIASES = {
-    "srgb": "sRGB",
-    "linear srgb": "sRGB",
-    "lin_srgb": "sRGB",
-    "rec.709": "sRGB",
-    "rec709": "sRGB",
-    "bt.709": "sRGB",
-    "itu-r bt.709": "sRGB",
-    "linear rec.709 (srgb)": "sRGB",
-    "acescg": "ACEScg",
-    "ap1": "ACEScg",
-    "aces ap1": "ACEScg",
-    "rec.2020": "Rec.2020",
-    "rec2020": "Rec.2020",
-    "bt.2020": "Rec.2020",
-    "itu-r bt.2020": "Rec.2020",
-    "linear rec.2020": "Rec.2020",
-    "display p3": "Display P3",
-    "p3": "Display P3",
-    "p3-d65": "Display P3",
-    "linear p3-d65": "Display P3",
-}
-"""Lower-case alias -> canonical working-space name (lookup is case-insensitive)."""
-
-CHROMATIC_ADAPTATION_TRANSFORMS = ("Bradford", "CAT02")
-"""The von Kries cone spaces offered for chromatic adaptation (colour-science names)."""
+CHROMATIC_ADAPTATION_TRANSFORMS: Final = tuple(_CONE_RESPONSES)
+"""The chromatic adaptation transforms offered (colour-science's names)."""
 
 
-def matrix_chromatic_adaptation(source_white, target_white, transform: str = "Bradford") -> np.ndarray:
+def _readonly(values: ArrayLike) -> Matrix:
+    """``values`` as a new float64 array that cannot be written to."""
+    array = np.array(values, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+def _xy_to_XYZ(xy: Matrix) -> Matrix:
+    """(..., 2) CIE xy chromaticities → (..., 3) XYZ with Y = 1."""
+    x, y = xy[..., 0], xy[..., 1]
+    return np.stack([x / y, np.ones_like(x), (1.0 - x - y) / y], axis=-1)
+
+
+def _white_XYZ(value: object, name: str) -> Matrix:
+    """``value`` as the (3,) XYZ of a white (finite, Y > 0), else an `InputError` keyed ``name``."""
+    try:
+        white = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError("expected the XYZ of a white with Y > 0", key=name, value=value) from None
+    if white.shape != (3,) or not np.all(np.isfinite(white)) or white[1] <= 0:
+        raise InputError("expected the XYZ of a white with Y > 0", key=name, value=value)
+    return white
+
+
+def matrix_chromatic_adaptation(source_white: ArrayLike, target_white: ArrayLike,
+                                transform: str = "Bradford") -> Matrix:
     """The 3×3 von Kries matrix taking XYZ relative to ``source_white`` to XYZ relative to ``target_white``.
 
     Parameters
@@ -80,107 +89,135 @@ def matrix_chromatic_adaptation(source_white, target_white, transform: str = "Br
     source_white, target_white
         (3,) XYZ of the two whites (any common scale; only their ratio per cone matters).
     transform
-        ``"Bradford"`` or ``"CAT02"``.
+        One of `CHROMATIC_ADAPTATION_TRANSFORMS` (case-insensitive).
 
     Returns
     -------
     ndarray
-        (3, 3) matrix A with A @ source_white ∝ target_white; the identity when the whites are equal.
+        (3, 3) matrix A = M⁻¹ diag(M t / M s) M with A @ source_white = target_white; the identity when the
+        whites are equal.
+
+    Raises
+    ------
+    InputError
+        For an unknown transform (key ``adaptation``) or a white that is not three finite numbers with Y > 0.
     """
-    if transform not in CHROMATIC_ADAPTATION_TRANSFORMS:
-        listed = ", ".join(repr(t) for t in CHROMATIC_ADAPTATION_TRANSFORMS)
-        raise ValueError(f"adaptation: must be one of {listed}, got {transform!r}")
+    cones = _CONE_RESPONSES[choose(transform, _CONE_RESPONSES, None, key="adaptation")]
     source = _white_XYZ(source_white, "source_white")
     target = _white_XYZ(target_white, "target_white")
     if np.array_equal(source, target):
         return np.eye(3)
-    return np.asarray(colour.adaptation.matrix_chromatic_adaptation_VonKries(source, target, transform))
-
-
-def _white_XYZ(value, name: str) -> np.ndarray:
-    white = np.asarray(value, dtype=np.float64)
-    if white.shape != (3,) or not np.all(np.isfinite(white)) or white[1] <= 0:
-        raise ValueError(f"{name}: expected the XYZ of a white with Y > 0, got {value!r}")
-    return white
+    gains = (cones @ target) / (cones @ source)
+    return np.asarray(np.linalg.inv(cones) @ (gains[:, np.newaxis] * cones), dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
 class WorkingSpace:
-    """A linear RGB working space.
+    """A linear RGB working space: its names, its tags and the matrices derived from its primaries.
 
     Parameters
     ----------
     name
-        Canonical name: one of `WORKING_SPACES`.
-    colourspace
-        The colour-science ``RGB_Colourspace`` (primaries, whitepoint, matrices).
+        Canonical name (a key of `WORKING_SPACES`), e.g. ``"sRGB"``.
+    interop_id
+        The OCIO / OpenImageIO colour interop ID (``"lin_rec709_scene"``), for EXR ``colorInteropID``.
     exr_name
-        The colour-space name string for the EXR header.
+        The colour-space name written to EXR headers (``colourSpace``): the name of the space in the ACES
+        OpenColorIO configurations (``"Linear Rec.709 (sRGB)"``).
+    colour_key
+        The key of colour-science's ``RGB_COLOURSPACES`` with the same primaries and white (for tests and
+        interop; phonglab does not read colour-science's matrices).
+    primaries
+        (3, 2) CIE xy of the red, green and blue primaries.
+    whitepoint
+        (2,) CIE xy of the white.
+    whitepoint_name
+        Name of the white illuminant: ``"D65"``, or ``"ACES"`` (≈ D60).
+    description
+        One line for a listing.
+    aliases
+        Further names accepted by `working_space` (case-insensitively), besides ``name``, ``interop_id``,
+        ``exr_name`` and ``colour_key``.
     """
 
     name: str
-    colourspace: colour.RGB_Colourspace
+    interop_id: str
     exr_name: str
+    colour_key: str
+    primaries: Matrix
+    whitepoint: Matrix
+    whitepoint_name: str
+    description: str
+    aliases: tuple[str, ...] = ()
+    _npm: Matrix = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "primaries", _readonly(self.primaries))
+        object.__setattr__(self, "whitepoint", _readonly(self.whitepoint))
+        columns = _xy_to_XYZ(self.primaries).T  # column i: XYZ of primary i with Y = 1
+        scale = np.linalg.solve(columns, _xy_to_XYZ(self.whitepoint))
+        object.__setattr__(self, "_npm", _readonly(columns * scale))
 
     @property
-    def whitepoint(self) -> np.ndarray:
-        """(2,) CIE xy of the space's white."""
-        return np.asarray(self.colourspace.whitepoint, dtype=np.float64)
+    def names(self) -> tuple[str, ...]:
+        """Every name `working_space` accepts for this space: canonical first, then the others."""
+        return tuple(dict.fromkeys((self.name, self.interop_id, self.exr_name, self.colour_key, *self.aliases)))
 
     @property
-    def whitepoint_name(self) -> str:
-        """colour-science's name of the whitepoint illuminant: ``"D65"`` or ``"ACES"`` (≈ D60)."""
-        return str(self.colourspace.whitepoint_name)
-
-    @property
-    def white_XYZ(self) -> np.ndarray:
+    def white_XYZ(self) -> Matrix:
         """(3,) XYZ of the whitepoint with Y = 1."""
-        return np.asarray(colour.xy_to_XYZ(self.whitepoint), dtype=np.float64)
+        return _xy_to_XYZ(self.whitepoint)
+
+    @property
+    def luminance_weights(self) -> Matrix:
+        """(3,) weights giving relative luminance Y from RGB: the Y row of RGB → XYZ (they sum to 1)."""
+        weights: Matrix = self._npm[1]
+        return weights
 
     @property
     def chromaticities(self) -> tuple[float, float, float, float, float, float, float, float]:
-        """The EXR ``chromaticities`` attribute: (red x, red y, green x, green y, blue x, blue y, white x,
-        white y)."""
-        values = np.concatenate([np.asarray(self.colourspace.primaries, dtype=np.float64).ravel(), self.whitepoint])
-        return tuple(float(v) for v in values)  # type: ignore[return-value]
+        """The EXR ``chromaticities`` attribute.
 
-    def matrix_XYZ_to_RGB(self, white=None, adaptation: str = "Bradford") -> np.ndarray:
-        """(3, 3) matrix from XYZ relative to ``white`` to this space's RGB.
+        (red x, red y, green x, green y, blue x, blue y, white x, white y).
+        """
+        rx, ry, gx, gy, bx, by = (float(v) for v in self.primaries.ravel())
+        wx, wy = (float(v) for v in self.whitepoint)
+        return (rx, ry, gx, gy, bx, by, wx, wy)
+
+    def matrix_RGB_to_XYZ(self, white: ArrayLike | None = None, adaptation: str = "Bradford") -> Matrix:
+        """(3, 3) matrix from this space's RGB to XYZ relative to ``white``.
 
         Parameters
         ----------
         white
-            (3,) XYZ of the white the XYZ values are relative to (the scene white); it maps to
-            RGB (1, 1, 1)·Y_white. Default: the space's own whitepoint (no adaptation).
+            (3,) XYZ of the white the XYZ values are to be relative to (the scene white); RGB (1, 1, 1)
+            maps to it divided by its Y. Default: the space's own whitepoint, i.e. the normalised primary
+            matrix (derived from the primaries, not a standard's rounded published matrix such as
+            IEC 61966-2-1's four decimals for sRGB).
         adaptation
             Chromatic adaptation transform when ``white`` differs from the whitepoint: ``"Bradford"`` or
             ``"CAT02"``.
         """
-        to_rgb = np.linalg.inv(self.matrix_RGB_to_XYZ())
+        if white is None:
+            return self._npm
+        return np.asarray(np.linalg.inv(self.matrix_XYZ_to_RGB(white, adaptation)), dtype=np.float64)
+
+    def matrix_XYZ_to_RGB(self, white: ArrayLike | None = None, adaptation: str = "Bradford") -> Matrix:
+        """(3, 3) matrix from XYZ relative to ``white`` to this space's RGB.
+
+        The inverse of `matrix_RGB_to_XYZ` with the same arguments: ``white`` maps to RGB (1, 1, 1)·Y_white.
+        """
+        to_rgb = np.asarray(np.linalg.inv(self._npm), dtype=np.float64)
         if white is None:
             return to_rgb
-        white = _white_XYZ(white, "white")
-        target = self.white_XYZ * white[1]
-        return to_rgb @ matrix_chromatic_adaptation(white, target, adaptation)
+        source = _white_XYZ(white, "white")
+        return to_rgb @ matrix_chromatic_adaptation(source, self.white_XYZ * source[1], adaptation)
 
-    def matrix_RGB_to_XYZ(self, white=None, adaptation: str = "Bradford") -> np.ndarray:
-        """(3, 3) inverse of `matrix_XYZ_to_RGB` with the same arguments.
-
-        Without ``white`` this is the normalised primary matrix derived from the primaries and whitepoint
-        (not a standard's rounded published matrix, e.g. IEC 61966-2-1's four decimals for sRGB), so that the
-        whitepoint maps to RGB (1, 1, 1) to rounding error.
-        """
-        if white is None:
-            return np.asarray(
-                colour.normalised_primary_matrix(self.colourspace.primaries, self.whitepoint), dtype=np.float64
-            )
-        return np.linalg.inv(self.matrix_XYZ_to_RGB(white, adaptation))
-
-    def XYZ_to_RGB(self, XYZ, white=None, adaptation: str = "Bradford") -> np.ndarray:
+    def XYZ_to_RGB(self, XYZ: ArrayLike, white: ArrayLike | None = None, adaptation: str = "Bradford") -> Matrix:
         """Convert (..., 3) XYZ (relative to ``white``, Y = 1 for a perfect white) to (..., 3) linear RGB."""
         return np.asarray(XYZ, dtype=np.float64) @ self.matrix_XYZ_to_RGB(white, adaptation).T
 
-    def RGB_to_XYZ(self, RGB, white=None, adaptation: str = "Bradford") -> np.ndarray:
+    def RGB_to_XYZ(self, RGB: ArrayLike, white: ArrayLike | None = None, adaptation: str = "Bradford") -> Matrix:
         """Convert (..., 3) linear RGB to (..., 3) XYZ relative to ``white``."""
         return np.asarray(RGB, dtype=np.float64) @ self.matrix_RGB_to_XYZ(white, adaptation).T
 
@@ -188,40 +225,90 @@ class WorkingSpace:
         return f"WorkingSpace({self.name!r})"
 
 
-_SPACES: dict[str, WorkingSpace] = {}
+_D65: Final = (0.3127, 0.3290)
+
+WORKING_SPACES: Final[dict[str, WorkingSpace]] = {
+    space.name: space
+    for space in (
+        WorkingSpace("sRGB", "lin_rec709_scene", "Linear Rec.709 (sRGB)", "sRGB",
+                     np.array([[0.64, 0.33], [0.30, 0.60], [0.15, 0.06]]), np.array(_D65), "D65",
+                     "linear Rec. 709 / sRGB primaries, D65 (the default)",
+                     ("linear sRGB", "lin_srgb", "lin_rec709", "Rec.709", "rec709", "BT.709", "ITU-R BT.709")),
+        WorkingSpace("ACEScg", "lin_ap1_scene", "ACEScg", "ACEScg",
+                     np.array([[0.713, 0.293], [0.165, 0.830], [0.128, 0.044]]), np.array((0.32168, 0.33767)), "ACES",
+                     "ACEScg: linear AP1 primaries, ACES white (≈ D60)",
+                     ("AP1", "ACES AP1", "lin_ap1")),
+        WorkingSpace("Rec.2020", "lin_rec2020_scene", "Linear Rec.2020", "ITU-R BT.2020",
+                     np.array([[0.708, 0.292], [0.170, 0.797], [0.131, 0.046]]), np.array(_D65), "D65",
+                     "linear Rec. 2020 primaries, D65",
+                     ("lin_rec2020", "rec2020", "BT.2020")),
+        WorkingSpace("Display P3", "lin_p3d65_scene", "Linear P3-D65", "Display P3",
+                     np.array([[0.680, 0.320], [0.265, 0.690], [0.150, 0.060]]), np.array(_D65), "D65",
+                     "linear P3 primaries, D65",
+                     ("lin_p3d65", "P3", "P3-D65")),
+    )
+}
+"""Canonical name → working space: THE table."""
+
+_ALIASES: Final = {alias: space.name for space in WORKING_SPACES.values() for alias in space.names[1:]}
 
 
-def working_space(name: str | WorkingSpace = DEFAULT_WORKING_SPACE) -> WorkingSpace:
-    """The working space called ``name`` (canonical or alias, case-insensitive); a `WorkingSpace` is
-    returned as is.
+def working_space(name: str | WorkingSpace = DEFAULT_WORKING_SPACE, *, key: str | None = None) -> WorkingSpace:
+    """The working space called ``name``; a `WorkingSpace` is returned as is.
+
+    Parameters
+    ----------
+    name
+        A canonical name (``"sRGB"``, ``"ACEScg"``, ``"Rec.2020"``, ``"Display P3"``), an interop ID
+        (``"lin_ap1_scene"``), the EXR header name, the colour-science key or an alias; case-insensitive.
+    key
+        Key path of ``name`` in its input, carried by the error.
 
     Raises
     ------
-    ValueError
-        For an unknown name; the message lists the valid names and the closest aliases.
+    InputError
+        For an unknown name or a value that is not a name; the reason lists the close matches and the
+        canonical names.
     """
     if isinstance(name, WorkingSpace):
         return name
-    if not isinstance(name, str):
-        raise TypeError(f"space: expected a working-space name, got {name!r}")
-    canonical = name if name in WORKING_SPACES else WORKING_SPACE_ALIASES.get(name.strip().lower())
-    if canonical is None:
-        close = difflib.get_close_matches(name.strip().lower(), list(WORKING_SPACE_ALIASES), n=5, cutoff=0.5)
-        suggestions = list(dict.fromkeys(WORKING_SPACE_ALIASES[c] for c in close))
-        hint = f" (did you mean {', '.join(repr(c) for c in suggestions)}?)" if suggestions else ""
-        listed = ", ".join(repr(n) for n in WORKING_SPACES)
-        raise ValueError(f"space: unknown working space {name!r}{hint}; valid: {listed}")
-    if canonical not in _SPACES:
-        key, exr_name = WORKING_SPACES[canonical]
-        _SPACES[canonical] = WorkingSpace(canonical, colour.RGB_COLOURSPACES[key], exr_name)
-    return _SPACES[canonical]
+    return WORKING_SPACES[choose(name, WORKING_SPACES, "working space", key=key, aliases=_ALIASES)]
 
 
-def matrix_RGB_to_RGB(source: str | WorkingSpace, target: str | WorkingSpace = "sRGB",
-                      adaptation: str = "Bradford") -> np.ndarray:
-    """(3, 3) matrix from linear ``source`` RGB to linear ``target`` RGB, adapting the source's white to the
-    target's (identity when both are the same space)."""
-    source, target = working_space(source), working_space(target)
-    if source.name == target.name:
-        return np.eye(3)
-    return target.matrix_XYZ_to_RGB(source.white_XYZ, adaptation) @ source.matrix_RGB_to_XYZ()
+@functools.cache
+def _rgb_to_rgb(source: WorkingSpace, target: WorkingSpace, adaptation: str) -> Matrix:
+    """The cached, read-only `matrix_RGB_to_RGB` of two spaces."""
+    if source is target:
+        return _readonly(np.eye(3))
+    matrix = target.matrix_XYZ_to_RGB(source.white_XYZ, adaptation) @ source.matrix_RGB_to_XYZ()
+    # White goes to white in exact arithmetic; remove the rounding so that (1, 1, 1) maps to (1, 1, 1).
+    return _readonly(matrix / matrix.sum(axis=1, keepdims=True))
+
+
+def matrix_RGB_to_RGB(source: str | WorkingSpace, target: str | WorkingSpace = DEFAULT_WORKING_SPACE,
+                      adaptation: str = "Bradford") -> Matrix:
+    """(3, 3) matrix from linear ``source`` RGB to linear ``target`` RGB.
+
+    The source white is adapted to the target white (``"Bradford"`` or ``"CAT02"``), so RGB (1, 1, 1) maps
+    to RGB (1, 1, 1): every row sums to 1 (to the last bit of its normalisation). The identity when both are
+    the same space. The result is read-only (cached).
+    """
+    canonical = choose(adaptation, _CONE_RESPONSES, None, key="adaptation")
+    return _rgb_to_rgb(working_space(source, key="source"), working_space(target, key="target"), canonical)
+
+
+def RGB_to_RGB(RGB: ArrayLike, source: str | WorkingSpace, target: str | WorkingSpace = DEFAULT_WORKING_SPACE,
+               adaptation: str = "Bradford") -> Matrix:
+    """Convert (..., 3) linear ``source`` RGB to (..., 3) linear ``target`` RGB with `matrix_RGB_to_RGB`.
+
+    Computed as ``(RGB - G) @ M.T + G`` with G the green channel, which equals ``RGB @ M.T`` because M's rows
+    sum to 1, and gives a grey back bit for bit (its ``RGB - G`` is exactly 0). Returns float64; a copy of
+    ``RGB`` when both spaces are the same.
+    """
+    values = np.array(RGB, dtype=np.float64)
+    source, target = working_space(source, key="source"), working_space(target, key="target")
+    if source is target:
+        return values
+    green = values[..., 1:2]
+    converted: Matrix = (values - green) @ matrix_RGB_to_RGB(source, target, adaptation).T + green
+    return converted

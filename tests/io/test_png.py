@@ -11,7 +11,7 @@ import numpy as np
 import png as pypng
 import pytest
 
-from phonglab.display.transforms import display_clip, quantize
+from phonglab.display import display_clip, quantize
 from phonglab.io.png import read_png, write_png
 
 with warnings.catch_warnings():

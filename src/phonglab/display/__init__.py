@@ -1,16 +1,45 @@
-"""Display: exposure, tone mapping, OpenColorIO, encodings and quantisation of scene-linear RGB."""
+"""Display: exposure, tone mapping, OpenColorIO, encodings and quantisation of scene-linear RGB.
 
-from .transforms import (
-    ACES_CONFIG,
-    DISPLAYS,
-    DISPLAY_DESCRIPTIONS,
+- `encodings`: transfer functions and `Encoding` (whose primaries are entries of `phonglab.spaces`);
+- `tonemap`: the tone curves;
+- `ocio`: OpenColorIO display/view transforms (PyOpenColorIO loads on first use);
+- `transforms`: the registry of displays and `to_display`;
+- `quantize`: dither and quantisation to code values.
+
+colour-science, colour-hdri and OpenColorIO load only when a display that needs them is used.
+"""
+
+from .encodings import (
     ENCODINGS,
     Encoding,
-    HUE_PRESERVING_DISPLAYS,
-    WORKING_SPACES,
-    WorkingSpace,
     clip,
     decode,
+    encode,
+    gamma22_decode,
+    gamma22_encode,
+    get_encoding,
+    srgb_decode,
+    srgb_encode,
+)
+from .ocio import ACES_CONFIG
+from .quantize import dither, quantize
+from .tonemap import (
+    TONEMAPS,
+    ToneMap,
+    colour_hdri_module,
+    colour_module,
+    fit_peak,
+    luminance,
+    luminance_weights,
+    tonemap,
+    tonemap_agx,
+    tonemap_pbr_neutral,
+    tonemap_reinhard,
+)
+from .transforms import (
+    DISPLAY_DESCRIPTIONS,
+    DISPLAYS,
+    HUE_PRESERVING_DISPLAYS,
     display_aces,
     display_agx,
     display_clip,
@@ -18,30 +47,9 @@ from .transforms import (
     display_ocio,
     display_pbr_neutral,
     display_reinhard,
-    dither,
-    encode,
     exposure,
-    gamma22_decode,
-    gamma22_encode,
-    get_encoding,
-    get_working_space,
     list_displays,
-    quantize,
-    srgb_decode,
-    srgb_encode,
     to_display,
-)
-from .tonemap import (
-    TONEMAPS,
-    ToneMap,
-    colour_hdri_module,
-    colour_module,
-    luminance,
-    luminance_weights,
-    tonemap,
-    tonemap_agx,
-    tonemap_pbr_neutral,
-    tonemap_reinhard,
 )
 
 __all__ = [
@@ -51,9 +59,11 @@ __all__ = [
     "ENCODINGS",
     "Encoding",
     "HUE_PRESERVING_DISPLAYS",
-    "WORKING_SPACES",
-    "WorkingSpace",
+    "TONEMAPS",
+    "ToneMap",
     "clip",
+    "colour_hdri_module",
+    "colour_module",
     "decode",
     "display_aces",
     "display_agx",
@@ -65,21 +75,17 @@ __all__ = [
     "dither",
     "encode",
     "exposure",
+    "fit_peak",
     "gamma22_decode",
     "gamma22_encode",
     "get_encoding",
-    "get_working_space",
     "list_displays",
+    "luminance",
+    "luminance_weights",
     "quantize",
     "srgb_decode",
     "srgb_encode",
     "to_display",
-    "TONEMAPS",
-    "ToneMap",
-    "colour_hdri_module",
-    "colour_module",
-    "luminance",
-    "luminance_weights",
     "tonemap",
     "tonemap_agx",
     "tonemap_pbr_neutral",

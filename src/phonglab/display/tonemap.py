@@ -3,11 +3,13 @@
 Each operator is a pure function ``operator(rgb, *, colourspace="sRGB",
 **params)`` on non-negative linear RGB of shape (..., 3) (channels on the last
 axis, any leading shape) and returns display-linear RGB of the same shape,
-roughly in [0, 1]; :mod:`phonglab.display` clamps and encodes the result.
-``colourspace`` names the RGB space of the values, a key of
-``colour.RGB_COLOURSPACES`` (as colour-hdri's operators take it); operators that
-need luminance take its weights from that space, and AgX converts from it to
-Rec. 2020 and back. Exposure is not applied here: it is the display's job.
+roughly in [0, 1]; :mod:`phonglab.display` fits the result into [0, 1] and
+encodes it. ``colourspace`` is the RGB space of the values: a name or entry of
+the working-space table (:func:`phonglab.spaces.working_space`); operators that
+need luminance take its weights from that entry (the Y row of its RGB-to-XYZ
+matrix), colour-hdri's operators are given the entry itself (they read its
+primaries and whitepoint), and AgX converts from it to Rec. 709 and back.
+Exposure is not applied here: it is the display's job.
 
 Operators are chosen by name from :data:`TONEMAPS`:
 
@@ -38,11 +40,15 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._lookup import choose
+from ..spaces import RGB_to_RGB, WorkingSpace, working_space
+
 __all__ = [
     "TONEMAPS",
     "ToneMap",
     "colour_hdri_module",
     "colour_module",
+    "fit_peak",
     "luminance",
     "luminance_weights",
     "tonemap",
@@ -85,47 +91,31 @@ def colour_hdri_module() -> ModuleType:
     return _quiet_import("colour_hdri")
 
 
-def _rgb_colourspace(name: str):
-    """Return the colour-science ``RGB_Colourspace`` named ``name``."""
-    spaces = colour_module().RGB_COLOURSPACES
-    try:
-        return spaces[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown RGB colourspace {name!r}; colour-science knows e.g. "
-            "sRGB, P3-D65, ITU-R BT.2020, ACEScg"
-        ) from None
-
-
-@functools.cache
-def luminance_weights(colourspace: str = "sRGB") -> NDArray[np.float64]:
+def luminance_weights(colourspace: str | WorkingSpace = "sRGB") -> NDArray[np.float64]:
     """Return the weights giving relative luminance Y from linear RGB.
 
     Parameters
     ----------
-    colourspace : str, optional
-        A key of ``colour.RGB_COLOURSPACES``. Default ``"sRGB"`` (Rec. 709
-        primaries, D65: 0.2126, 0.7152, 0.0722).
+    colourspace : str or phonglab.spaces.WorkingSpace, optional
+        The space of the RGB values. Default ``"sRGB"`` (Rec. 709 primaries, D65: 0.2126, 0.7152, 0.0722).
 
     Returns
     -------
     numpy.ndarray, shape (3,)
-        The Y row of the space's RGB-to-XYZ matrix; the weights sum to 1.
+        The Y row of the space's RGB-to-XYZ matrix (read-only); the weights sum to 1.
     """
-    weights = np.array(_rgb_colourspace(colourspace).matrix_RGB_to_XYZ[1], dtype=np.float64)
-    weights.setflags(write=False)
-    return weights
+    return working_space(colourspace, key="colourspace").luminance_weights
 
 
-def luminance(rgb: ArrayLike, colourspace: str = "sRGB") -> NDArray[np.float64]:
+def luminance(rgb: ArrayLike, colourspace: str | WorkingSpace = "sRGB") -> NDArray[np.float64]:
     """Relative luminance Y of linear RGB.
 
     Parameters
     ----------
     rgb : array_like, shape (..., 3)
         Linear RGB in ``colourspace``.
-    colourspace : str, optional
-        A key of ``colour.RGB_COLOURSPACES``. Default ``"sRGB"``.
+    colourspace : str or phonglab.spaces.WorkingSpace, optional
+        The space of ``rgb``. Default ``"sRGB"``.
 
     Returns
     -------
@@ -136,7 +126,7 @@ def luminance(rgb: ArrayLike, colourspace: str = "sRGB") -> NDArray[np.float64]:
 
 
 def tonemap_reinhard(
-    rgb: ArrayLike, *, white: float | None = None, colourspace: str = "sRGB"
+    rgb: ArrayLike, *, white: float | None = None, colourspace: str | WorkingSpace = "sRGB"
 ) -> NDArray[np.float64]:
     """Luminance Reinhard with a white point, scaling RGB so hue is kept.
 
@@ -177,9 +167,28 @@ def tonemap_reinhard(
     # L / white**2 written as (L / white) / white so that 1e30-sized values stay finite.
     lum_out = lum * (1.0 + (lum / white) / white) / (1.0 + lum)
     safe = np.where(lum > 0.0, lum, 1.0)
-    scaled = values * (np.where(lum > 0.0, lum_out / safe, 0.0))[..., np.newaxis]
-    peak = scaled.max(axis=-1, keepdims=True)
-    return np.where(peak > 1.0, scaled / np.maximum(peak, 1.0), scaled)
+    return fit_peak(values * (np.where(lum > 0.0, lum_out / safe, 0.0))[..., np.newaxis])
+
+
+def fit_peak(rgb: ArrayLike) -> NDArray[np.float64]:
+    """Divide each pixel whose largest channel exceeds 1 by that channel; others are returned unchanged.
+
+    The hue-preserving way into [0, 1] for non-negative RGB: R:G:B is kept, only luminance is given up
+    (a per-channel clamp would shift the hue towards the secondaries and white).
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        Non-negative linear RGB.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        float64, largest channel at most 1.
+    """
+    values = np.asarray(rgb, dtype=np.float64)
+    peak = values.max(axis=-1, keepdims=True)
+    return np.where(peak > 1.0, values / np.maximum(peak, 1.0), values)
 
 
 #: PBR Neutral: the highlight compression starts at ``0.8 - 0.04`` (after the
@@ -188,7 +197,7 @@ PBR_NEUTRAL_START_COMPRESSION = 0.8 - 0.04
 PBR_NEUTRAL_DESATURATION = 0.15
 
 
-def tonemap_pbr_neutral(rgb: ArrayLike, *, colourspace: str = "sRGB") -> NDArray[np.float64]:
+def tonemap_pbr_neutral(rgb: ArrayLike, *, colourspace: str | WorkingSpace = "sRGB") -> NDArray[np.float64]:
     """Khronos PBR Neutral tone mapping, as the specification's GLSL defines it.
 
     With ``x = min(r, g, b)``: subtract ``offset = x - 6.25 x**2`` if
@@ -280,7 +289,7 @@ def _agx_rec709(rgb: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.clip(v, 0.0, 1.0)
 
 
-def tonemap_agx(rgb: ArrayLike, *, colourspace: str = "sRGB") -> NDArray[np.float64]:
+def tonemap_agx(rgb: ArrayLike, *, colourspace: str | WorkingSpace = "sRGB") -> NDArray[np.float64]:
     """The AgX base transform, as three.js's ``AgXToneMapping``.
 
     Follows three.js ``src/renderers/shaders/ShaderChunk/tonemapping_pars_fragment.glsl.js``
@@ -304,23 +313,8 @@ def tonemap_agx(rgb: ArrayLike, *, colourspace: str = "sRGB") -> NDArray[np.floa
     numpy.ndarray, shape (..., 3)
         Display-linear RGB in ``colourspace``, float64, in [0, 1] for sRGB.
     """
-    values = np.asarray(rgb, dtype=np.float64)
-    if colourspace == "sRGB":
-        return _agx_rec709(values)
-    to_709, from_709 = _rgb_to_rgb(colourspace, "sRGB"), _rgb_to_rgb("sRGB", colourspace)
-    return _agx_rec709(values @ to_709.T) @ from_709.T
-
-
-@functools.cache
-def _rgb_to_rgb(source: str, target: str) -> NDArray[np.float64]:
-    """Linear RGB-to-RGB matrix between two colour-science spaces (Bradford CAT)."""
-    colour = colour_module()
-    matrix = colour.matrix_RGB_to_RGB(
-        _rgb_colourspace(source), _rgb_colourspace(target), chromatic_adaptation_transform="Bradford"
-    )
-    matrix = np.asarray(matrix, dtype=np.float64)
-    matrix.setflags(write=False)
-    return matrix
+    space = working_space(colourspace, key="colourspace")
+    return RGB_to_RGB(_agx_rec709(RGB_to_RGB(rgb, space, "sRGB")), "sRGB", space)
 
 
 def _colour_hdri_operator(
@@ -334,12 +328,12 @@ def _colour_hdri_operator(
     """
 
     def operator(
-        rgb: ArrayLike, *, colourspace: str = "sRGB", **params: float
+        rgb: ArrayLike, *, colourspace: str | WorkingSpace = "sRGB", **params: float
     ) -> NDArray[np.float64]:
         function = getattr(colour_hdri_module(), f"tonemapping_operator_{suffix}")
         values = np.asarray(rgb, dtype=np.float64)
         if takes_colourspace:
-            params["colourspace"] = _rgb_colourspace(colourspace)
+            params["colourspace"] = working_space(colourspace, key="colourspace")
         with np.errstate(divide="ignore", invalid="ignore"):
             mapped = np.asarray(function(values, **params), dtype=np.float64)
         black = ~(values > 0.0).any(axis=-1, keepdims=True)
@@ -365,7 +359,9 @@ class ToneMap:
         One line for a listing.
     hue_preserving : bool
         Whether every pixel's R:G:B ratio is kept (a luminance scale), so that
-        the curve shows overexposure without clamping's hue shift.
+        the curve shows overexposure without clamping's hue shift. The display
+        brings such a curve's output into [0, 1] with :func:`fit_peak`, not with
+        a per-channel clamp.
     """
 
     function: Callable[..., NDArray[np.float64]]
@@ -422,7 +418,7 @@ TONEMAPS: dict[str, ToneMap] = {
 
 
 def tonemap(
-    rgb: ArrayLike, method: str = "reinhard", *, colourspace: str = "sRGB", **params: object
+    rgb: ArrayLike, method: str = "reinhard", *, colourspace: str | WorkingSpace = "sRGB", **params: object
 ) -> NDArray[np.float64]:
     """Apply the tone curve registered under ``method`` in :data:`TONEMAPS`.
 
@@ -432,8 +428,8 @@ def tonemap(
         Non-negative linear RGB in ``colourspace``.
     method : str, optional
         A key of :data:`TONEMAPS`. Default ``"reinhard"``.
-    colourspace : str, optional
-        Key of ``colour.RGB_COLOURSPACES`` naming the space of ``rgb``.
+    colourspace : str or phonglab.spaces.WorkingSpace, optional
+        The space of ``rgb`` (see :func:`phonglab.spaces.working_space`). Default ``"sRGB"``.
     **params
         Passed to the operator (for example ``white`` for ``reinhard``).
 
@@ -444,12 +440,8 @@ def tonemap(
 
     Raises
     ------
-    ValueError
-        If ``method`` is not registered; the message lists the registered names.
+    phonglab.errors.InputError
+        If ``method`` is not registered (key ``method``); the reason lists the registered names.
     """
-    try:
-        entry = TONEMAPS[method]
-    except KeyError:
-        names = ", ".join(sorted(TONEMAPS))
-        raise ValueError(f"unknown tone curve {method!r}; choose one of: {names}") from None
+    entry = TONEMAPS[choose(method, TONEMAPS, "tone curve", key="method")]
     return entry.function(rgb, colourspace=colourspace, **params)

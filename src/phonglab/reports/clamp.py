@@ -19,16 +19,21 @@ exposure, converted to the display encoding's primaries, i.e. exactly what
   its maximum and 99th percentile are over all pixels (linear interpolation),
   and *stops* are ``log2(max(R, G, B))`` above 1.0;
 - *luminance lost* is ``(sum Y(x) - sum Y(clip(x))) / sum Y(x)`` with the
-  primaries' luminance weights (Rec. 709 for sRGB);
+  luminance weights of the encoding's primaries (their entry in
+  :mod:`phonglab.spaces`; Rec. 709 for sRGB);
 - *hue shift* is CIE ΔE2000 between the ``clip`` display and the chosen
   display: both encoded images are decoded to display-linear RGB, converted to
-  XYZ and CIE L*a*b* (D65) with colour-science. ΔE2000 counts lightness and
-  chroma changes as well as hue; ``mean_clipped`` restricts the mean to the
-  pixels that clip, where the two displays differ by more than tone.
+  XYZ with the primaries' matrix and to CIE L*a*b* (relative to their white,
+  D65) with colour-science. ΔE2000 counts lightness and chroma changes as well
+  as hue; ``mean_clipped`` restricts the mean to the pixels that clip, where
+  the two displays differ by more than tone. ``hue_preserving`` says whether
+  the chosen display keeps every pixel's R:G:B
+  (:data:`phonglab.display.HUE_PRESERVING_DISPLAYS`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -38,23 +43,23 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import contact
-from ..io.atomic import atomic_output
-from ..display.transforms import (
+from .. import spaces
+from ..display import (
     HUE_PRESERVING_DISPLAYS,
-    WORKING_SPACES,
     decode,
     display_clip,
     display_linear,
     encode,
     get_encoding,
-    get_working_space,
     quantize,
     to_display,
 )
+from ..errors import InputError
 from ..io.exr import read_exr, write_exr
 from ..io.png import write_png
-from ..display.tonemap import colour_module, luminance_weights
+from . import contact
+from ._files import write_files
+from .difference import delta_e2000_linear
 
 __all__ = [
     "CHANNELS",
@@ -118,14 +123,8 @@ def delta_e2000(
     numpy.ndarray, shape (...)
         ΔE2000 per pixel (CIE L*a*b* relative to the encoding's white, D65).
     """
-    colour = colour_module()
-    space = colour.RGB_COLOURSPACES[get_encoding(encoding).colour]
-    labs = []
-    for encoded in (encoded_a, encoded_b):
-        linear = np.asarray(decode(encoded, encoding), dtype=np.float64)
-        xyz = colour.RGB_to_XYZ(linear, space)
-        labs.append(colour.XYZ_to_Lab(xyz, space.whitepoint))
-    return np.asarray(colour.delta_E(labs[0], labs[1], method="CIE 2000"), dtype=np.float64)
+    space = get_encoding(encoding).space
+    return delta_e2000_linear(decode(encoded_a, encoding), decode(encoded_b, encoding), space)
 
 
 def _fractions(over: NDArray[np.bool_]) -> dict[str, object]:
@@ -174,7 +173,7 @@ def compare_clamp(
     display: str = "reinhard",
     *,
     ev: float = 0.0,
-    working_space: str = "lin_rec709",
+    working_space: str | spaces.WorkingSpace = spaces.DEFAULT_WORKING_SPACE,
     encoding: str = "srgb",
     **display_params: object,
 ) -> dict[str, object]:
@@ -217,7 +216,7 @@ def compare_clamp(
         display_linear(image, ev, working_space=working_space, encoding=encoding), dtype=np.float64
     )
     enc = get_encoding(encoding)
-    weights = luminance_weights(enc.colour)
+    weights = enc.space.luminance_weights
     common = {"ev": ev, "working_space": working_space, "encoding": encoding}
     clipped = display_clip(image, **common)
     shown = to_display(image, display, **common, **display_params)
@@ -243,7 +242,7 @@ def compare_clamp(
         "settings": {
             "display": display,
             "ev": float(ev),
-            "working_space": get_working_space(working_space).name,
+            "working_space": spaces.working_space(working_space, key="working_space").name,
             "encoding": enc.name,
             "luminance_weights": [float(w) for w in weights],
             "display_params": {k: _json_value(v) for k, v in display_params.items()},
@@ -255,7 +254,7 @@ def supersampling_difference(
     samples: ArrayLike,
     *,
     ev: float = 0.0,
-    working_space: str = "lin_rec709",
+    working_space: str | spaces.WorkingSpace = spaces.DEFAULT_WORKING_SPACE,
     encoding: str = "srgb",
     atol: float = 0.0,
 ) -> dict[str, object]:
@@ -326,7 +325,7 @@ def contact_image(
     display: str = "reinhard",
     *,
     ev: float = 0.0,
-    working_space: str = "lin_rec709",
+    working_space: str | spaces.WorkingSpace = spaces.DEFAULT_WORKING_SPACE,
     min_size: int = 192,
     **display_params: object,
 ) -> NDArray[np.uint8]:
@@ -435,18 +434,6 @@ def _md_value(value: object) -> str:
     return str(value).replace("|", "\\|")
 
 
-def _chromaticities(encoding: str) -> tuple[float, ...]:
-    """EXR chromaticities (R, G, B, white xy) of the encoding's primaries."""
-    space = colour_module().RGB_COLOURSPACES[get_encoding(encoding).colour]
-    return tuple(float(v) for v in np.concatenate([np.ravel(space.primaries), space.whitepoint]))
-
-
-def _linear_space_name(encoding: str) -> str:
-    """phonglab working-space name of the encoding's linear primaries."""
-    colour_name = get_encoding(encoding).colour
-    return next(s.name for s in WORKING_SPACES.values() if s.colour == colour_name)
-
-
 def _clipped_layers(linear: NDArray[np.float64]) -> dict[str, tuple[NDArray, tuple[str, ...] | None]]:
     """The ``mask``, ``overshoot`` (R, G, B) and ``stops`` layers of ``clipped.exr``."""
     return {
@@ -456,19 +443,13 @@ def _clipped_layers(linear: NDArray[np.float64]) -> dict[str, tuple[NDArray, tup
     }
 
 
-def _write_text(path: Path, text: str) -> None:
-    """Write UTF-8 ``text`` atomically."""
-    with atomic_output(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-
-
 def write_compare(
     outdir: str | os.PathLike[str],
     rgb: ArrayLike,
     display: str = "reinhard",
     *,
     ev: float = 0.0,
-    working_space: str = "lin_rec709",
+    working_space: str | spaces.WorkingSpace = spaces.DEFAULT_WORKING_SPACE,
     encoding: str = "srgb",
     samples: ArrayLike | None = None,
     provenance: Mapping[str, str] | None = None,
@@ -479,7 +460,7 @@ def write_compare(
     Parameters
     ----------
     outdir : str or os.PathLike
-        Output folder; created (with parents) if missing.
+        Output folder; created (with parents) if missing, and removed again if writing fails.
     rgb : array_like, shape (H, W, 3)
         Scene-linear render, unclamped.
     display : str, optional
@@ -502,14 +483,16 @@ def write_compare(
     Raises
     ------
     ValueError
-        As :func:`compare_clamp`; nothing is written then.
+        As :func:`compare_clamp`; nothing is written then (every figure and image is computed first, and
+        the four files are renamed into place only once all of them are written).
 
     Notes
     -----
-    ``clipped.exr`` holds the display-linear image as ``R``, ``G``, ``B`` (its
-    chromaticities those of the encoding's primaries), ``mask`` (UINT, 1 where
-    any channel > 1.0), ``overshoot.R/G/B`` (``max(value - 1, 0)``) and
-    ``stops`` (``log2`` of the largest channel above 1.0, else 0).
+    ``clipped.exr`` holds the display-linear image as ``R``, ``G``, ``B``, tagged
+    as the encoding's primaries (their entry in :mod:`phonglab.spaces`:
+    chromaticities and colour-space name), ``mask`` (UINT, 1 where any channel
+    > 1.0), ``overshoot.R/G/B`` (``max(value - 1, 0)``) and ``stops`` (``log2``
+    of the largest channel above 1.0, else 0).
     """
     report = compare_clamp(rgb, display, ev=ev, working_space=working_space,
                            encoding=encoding, **display_params)
@@ -525,18 +508,17 @@ def write_compare(
                                        working_space=working_space, encoding=encoding))
     report_json = json.dumps(report, indent=2, allow_nan=False) + "\n"
     report_md = format_report_md(report)
-    folder = Path(outdir)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = {name: folder / name for name in ("report.json", "report.md", "contact.png", "clipped.exr")}
-    _write_text(paths["report.json"], report_json)
-    _write_text(paths["report.md"], report_md)
-    write_png(paths["contact.png"], sheet, text={"phonglab display": display, **provenance})
-    write_exr(
-        paths["clipped.exr"], linear.astype(np.float32),
-        chromaticities=_chromaticities(encoding), colour_space=_linear_space_name(encoding),
-        attributes={"phonglabDisplay": display, **provenance}, layers=_clipped_layers(linear),
-    )
-    return paths
+    linear_space = get_encoding(encoding).space
+    return write_files(outdir, {
+        "report.json": lambda tmp: tmp.write_text(report_json, encoding="utf-8"),
+        "report.md": lambda tmp: tmp.write_text(report_md, encoding="utf-8"),
+        "contact.png": lambda tmp: write_png(tmp, sheet, text={"phonglab display": display, **provenance}),
+        "clipped.exr": lambda tmp: write_exr(
+            tmp, linear.astype(np.float32), chromaticities=linear_space.chromaticities,
+            colour_space=linear_space.exr_name, interop_id=linear_space.interop_id,
+            attributes={"phonglabDisplay": display, **provenance},
+            layers=_clipped_layers(linear)),
+    })
 
 
 def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str]:
@@ -552,8 +534,8 @@ def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str]
     rgb : numpy.ndarray, shape (H, W, 3), float32
         The pixels, all finite.
     working_space : str
-        The file's ``colourSpace`` attribute where phonglab knows it
-        (:data:`phonglab.display.WORKING_SPACES`), else ``"lin_rec709"``.
+        The canonical name (:data:`phonglab.spaces.WORKING_SPACES`) of the space the file's
+        ``colorInteropID`` or else ``colourSpace`` attribute names, where phonglab knows it; else ``"sRGB"``.
 
     Raises
     ------
@@ -566,9 +548,7 @@ def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str]
     message = _non_finite_message(os.fspath(path), rgb)
     if message:
         raise ValueError(message)
-    name = header.get("colourSpace")
-    try:
-        space = get_working_space(name).name if isinstance(name, str) else "lin_rec709"
-    except ValueError:
-        space = "lin_rec709"
-    return rgb, space
+    for attribute in ("colorInteropID", "colourSpace"):
+        with contextlib.suppress(InputError):
+            return rgb, spaces.working_space(header.get(attribute)).name
+    return rgb, spaces.DEFAULT_WORKING_SPACE

@@ -10,35 +10,22 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_output
-from ..spaces import working_space
-from .contact import Panel, contact_sheet, false_colour, scale_legend
-from ..display.transforms import quantize, to_display
+from ..display import quantize, to_display
 from ..io.exr import write_exr
 from ..io.png import write_png
 from ..render import render
 from ..scene.load import Scene, SceneError
+from ..spaces import working_space
+from ._files import write_files
+from .contact import Panel, contact_sheet, false_colour, scale_legend
+from .difference import delta_e2000_linear
 
-with warnings.catch_warnings():
-    warnings.filterwarnings("ignore", message=".*related API features are not available")
-    import colour
-
-__all__ = ["rgb_vs_spectral", "write_rgb_vs_spectral", "delta_e_map"]
-
-
-def delta_e_map(rgb_a: np.ndarray, rgb_b: np.ndarray, space_name: str) -> np.ndarray:
-    """(H, W) CIE ΔE2000 between two (H, W, 3) scene-linear images in working space ``space_name``."""
-    space = working_space(space_name)
-    labs = []
-    for rgb in (rgb_a, rgb_b):
-        XYZ = space.RGB_to_XYZ(np.maximum(np.asarray(rgb, dtype=np.float64), 0.0))
-        labs.append(colour.XYZ_to_Lab(XYZ, space.whitepoint))
-    return np.asarray(colour.delta_E(labs[0], labs[1], method="CIE 2000"), dtype=np.float64)
+__all__ = ["rgb_vs_spectral", "write_rgb_vs_spectral"]
 
 
 def _statistics(delta_e: np.ndarray) -> dict[str, float]:
@@ -66,7 +53,7 @@ def rgb_vs_spectral(scene: Scene) -> dict[str, object]:
                                     render=dataclasses.replace(scene.render, mode="rgb"))
     rgb = render(rgb_scene).rgb
     spectral = render(scene).rgb
-    delta_e = delta_e_map(rgb, spectral, scene.render.colour_space)
+    delta_e = delta_e2000_linear(rgb, spectral, scene.render.colour_space)
     return {"rgb": rgb, "spectral": spectral, "delta_e": delta_e, "statistics": _statistics(delta_e)}
 
 
@@ -78,8 +65,11 @@ def _panel_image(rgb: np.ndarray, scene: Scene) -> np.ndarray:
 
 
 def write_rgb_vs_spectral(scene: Scene, outdir: str | Path) -> dict[str, Path]:
-    """Write ``rgb.exr``, ``spectral.exr``, ``delta_e.png`` (RGB | spectral | ΔE2000 map with a colour bar)
-    and ``delta_e.json`` (statistics and settings) into ``outdir``; everything is computed first."""
+    """Write the RGB vs spectral comparison of ``scene`` into ``outdir``, all four files or none.
+
+    The files are ``rgb.exr``, ``spectral.exr``, ``delta_e.png`` (RGB | spectral | ΔE2000 map with a colour
+    bar) and ``delta_e.json`` (statistics and settings); everything is computed first.
+    """
     result = rgb_vs_spectral(scene)
     delta_e = result["delta_e"]
     top = max(1.0, float(np.ceil(np.percentile(delta_e, 99.5))))
@@ -101,13 +91,16 @@ def write_rgb_vs_spectral(scene: Scene, outdir: str | Path) -> dict[str, Path]:
         "delta_e2000": result["statistics"],
         "colour_bar_max": top,
     }
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = {name: outdir / name for name in ("rgb.exr", "spectral.exr", "delta_e.png", "delta_e.json")}
-    for name in ("rgb", "spectral"):
-        write_exr(paths[f"{name}.exr"], result[name], chromaticities=space.chromaticities,
-                  colour_space=space.exr_name, attributes={"mode": name, "scene_sha256": scene.sha256})
-    write_png(paths["delta_e.png"], sheet, text={"scene_sha256": scene.sha256})
-    with atomic_output(paths["delta_e.json"]) as tmp:
-        tmp.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-    return paths
+    report_json = json.dumps(report, indent=2) + "\n"
+
+    def exr(mode: str) -> Callable[[Path], None]:
+        return lambda tmp: write_exr(tmp, result[mode], chromaticities=space.chromaticities,
+                                     colour_space=space.exr_name, interop_id=space.interop_id,
+                                     attributes={"mode": mode, "scene_sha256": scene.sha256})
+
+    return write_files(outdir, {
+        "rgb.exr": exr("rgb"),
+        "spectral.exr": exr("spectral"),
+        "delta_e.png": lambda tmp: write_png(tmp, sheet, text={"scene_sha256": scene.sha256}),
+        "delta_e.json": lambda tmp: tmp.write_text(report_json, encoding="utf-8"),
+    })

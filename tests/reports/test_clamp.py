@@ -1,4 +1,4 @@
-"""Tests for phonglab.reports.clamp and phonglab.reports.contact on synthetic images with known clipping."""
+"""Tests for phonglab.reports.clamp on synthetic images with known clipping (and its contact sheet)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,12 @@ import numpy as np
 import OpenEXR
 import pytest
 
+from phonglab.cli.main import main
+from phonglab.display import HUE_PRESERVING_DISPLAYS, display_clip, to_display
+from phonglab.errors import InputError
+from phonglab.io.exr import read_exr, write_exr
+from phonglab.io.png import read_png
+from phonglab.reports import clamp as clamp_module
 from phonglab.reports import contact
 from phonglab.reports.clamp import (
     compare_clamp,
@@ -19,9 +25,7 @@ from phonglab.reports.clamp import (
     supersampling_difference,
     write_compare,
 )
-from phonglab.display.transforms import display_clip, to_display
-from phonglab.io.exr import read_exr, write_exr
-from phonglab.io.png import read_png
+from phonglab.spaces import working_space
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -91,7 +95,8 @@ class TestCompareClamp:
         image = seven_over()
         clip_lin = colour.cctf_decoding(display_clip(image), function="sRGB")
         shown_lin = colour.cctf_decoding(to_display(image, "reinhard"), function="sRGB")
-        space = colour.RGB_COLOURSPACES["sRGB"]
+        space = colour.RGB_COLOURSPACES["sRGB"].copy()
+        space.use_derived_transformation_matrices(True)  # phonglab derives every matrix from the primaries
         labs = [
             colour.XYZ_to_Lab(colour.RGB_to_XYZ(x, space), space.whitepoint)
             for x in (clip_lin, shown_lin)
@@ -121,10 +126,10 @@ class TestCompareClamp:
         assert darker["overshoot"]["max"] == pytest.approx(0.125)
 
     def test_settings_recorded(self):
-        report = compare_clamp(seven_over(), "reinhard", white=4.0, working_space="sRGB")
+        report = compare_clamp(seven_over(), "reinhard", white=4.0, working_space="lin_rec709")
         settings = report["settings"]
         assert settings["display"] == "reinhard"
-        assert settings["working_space"] == "lin_rec709"
+        assert settings["working_space"] == "sRGB"  # the canonical name of the space table
         assert settings["display_params"] == {"white": 4.0}
         assert report["hue_shift"]["hue_preserving"] is True
         json.dumps(report, allow_nan=False)
@@ -142,8 +147,9 @@ class TestCompareClamp:
             compare_clamp(np.zeros((4, 3)))
 
     def test_unknown_display(self):
-        with pytest.raises(ValueError, match="unknown display method"):
+        with pytest.raises(InputError, match="unknown display") as info:
             compare_clamp(seven_over(), "nope")
+        assert info.value.key == "display"
 
 
 class TestSupersampling:
@@ -222,11 +228,6 @@ class TestContactSheet:
             band = sheet[contact.PAD:contact.PAD + contact.LABEL_HEIGHT, x:x + 200]
             assert (band != background).any(axis=-1).sum() > 20
 
-    def test_empty_label_draws_nothing(self):
-        image = np.zeros((8, 8, 3), dtype=np.uint8)
-        sheet = contact.contact_sheet([contact.Panel("", image)], min_size=8)
-        band = sheet[contact.PAD:contact.PAD + contact.LABEL_HEIGHT]
-        assert (band == np.array(contact.BACKGROUND)).all()
 
     def test_legends_are_drawn(self):
         sheet = contact_image(seven_over())
@@ -237,24 +238,6 @@ class TestContactSheet:
             legend = sheet[top:top + contact.LEGEND_HEIGHT, x:x + 200]
             drawn = (legend != background).any(axis=-1).sum()
             assert (drawn > 100) == (i >= 2)
-
-    def test_panels_must_match(self):
-        with pytest.raises(ValueError, match="one shape"):
-            contact.contact_sheet([
-                contact.Panel("a", np.zeros((4, 4, 3), np.uint8)),
-                contact.Panel("b", np.zeros((4, 5, 3), np.uint8)),
-            ])
-
-    def test_false_colour_ends(self):
-        np.testing.assert_array_equal(contact.false_colour([0.0, 1.0]), contact.RAMP_ANCHORS[[0, -1]])
-
-    def test_heatmap_colours_only_clipped_pixels(self):
-        stops = np.array([[0.0, 1.0], [2.0, 0.0]])
-        base = np.full((2, 2, 3), 200, np.uint8)
-        heat = contact.overshoot_heatmap(stops, base, 2.0)
-        np.testing.assert_array_equal(heat[0, 0], [80, 80, 80])
-        np.testing.assert_array_equal(heat[1, 0], contact.RAMP_ANCHORS[-1])
-        np.testing.assert_array_equal(heat[0, 1], contact.false_colour(0.5))
 
 
 class TestWriteCompare:
@@ -293,7 +276,9 @@ class TestWriteCompare:
         np.testing.assert_allclose(overshoot[9, 2], [0.0, 0.0, 8.0])
         np.testing.assert_allclose(overshoot[4, 4], [2.0, 2.0, 0.0])
         np.testing.assert_allclose(layers["stops"][0][8, 8, 0], 2.0)
-        assert header["colourSpace"] == "lin_rec709"
+        assert header["colourSpace"] == "Linear Rec.709 (sRGB)"
+        assert header["colorInteropID"] == "lin_rec709_scene"
+        assert header["chromaticities"] == pytest.approx(working_space("sRGB").chromaticities)
 
     def test_bad_input_writes_nothing(self, tmp_path):
         image = seven_over()
@@ -302,6 +287,58 @@ class TestWriteCompare:
             write_compare(tmp_path / "out", image)
         assert not (tmp_path / "out").exists()
 
+    def test_failing_last_file_writes_nothing(self, tmp_path, monkeypatch):
+        def broken(*args, **kwargs):
+            raise OSError("disk full")
+
+        monkeypatch.setattr(clamp_module, "write_exr", broken)
+        with pytest.raises(OSError, match="disk full"):
+            write_compare(tmp_path / "new" / "out", seven_over())
+        assert list(tmp_path.iterdir()) == []  # not even the folders it made
+
+    def test_failure_leaves_an_existing_folder_as_it_was(self, tmp_path, monkeypatch):
+        (tmp_path / "report.json").write_text("old")
+        monkeypatch.setattr(clamp_module, "write_png", lambda *args, **kwargs: 1 / 0)
+        with pytest.raises(ZeroDivisionError):
+            write_compare(tmp_path, seven_over())
+        assert [p.name for p in tmp_path.iterdir()] == ["report.json"]
+        assert (tmp_path / "report.json").read_text() == "old"
+
+    def test_display_p3(self, tmp_path):
+        # A (1, 1, 1) pixel is white on a P3 display too: it does not clip (phonglab issue 10).
+        image = seven_over()
+        paths = write_compare(tmp_path, image, encoding="display-p3")
+        assert sorted(paths) == ["clipped.exr", "contact.png", "report.json", "report.md"]
+        report = json.loads(paths["report.json"].read_text())
+        assert report["clipped"]["pixels"] == 7
+        assert report["settings"]["encoding"] == "display-p3"
+        p3 = working_space("Display P3")
+        assert report["settings"]["luminance_weights"] == list(p3.luminance_weights)
+        rgb, header, layers = read_exr(paths["clipped.exr"])
+        assert header["colourSpace"] == "Linear P3-D65"
+        assert header["colorInteropID"] == "lin_p3d65_scene"
+        assert header["chromaticities"] == pytest.approx(p3.chromaticities)
+        np.testing.assert_array_equal(rgb[3, 7], [1.0, 1.0, 1.0])
+        np.testing.assert_array_equal(rgb[0, 1], [0.5, 0.5, 0.5])
+        assert layers["mask"][0][3, 7, 0] == 0
+
+    def test_display_p3_from_the_command_line(self, tmp_path):
+        acescg = working_space("ACEScg")
+        write_exr(tmp_path / "r.exr", seven_over(), colour_space=acescg.exr_name, interop_id=acescg.interop_id)
+        assert main(["compare", str(tmp_path / "r.exr"), "-o", str(tmp_path / "cmp"), "--encoding",
+                     "display-p3"]) == 0
+        report = json.loads((tmp_path / "cmp" / "report.json").read_text())
+        assert report["settings"]["working_space"] == "ACEScg"
+        assert report["settings"]["encoding"] == "display-p3"
+        _, header, _ = read_exr(tmp_path / "cmp" / "clipped.exr")
+        assert header["colourSpace"] == "Linear P3-D65"
+        assert header["colorInteropID"] == "lin_p3d65_scene"
+
+    @pytest.mark.parametrize("display", ["schlick1994", "tumblin1999", "normalisation", "pbr-neutral", "agx"])
+    def test_hue_preserving_flag_is_the_registry_s(self, display):
+        assert compare_clamp(seven_over(), display)["hue_shift"]["hue_preserving"] is (
+            display in HUE_PRESERVING_DISPLAYS)
+
     def test_markdown_flags_non_hue_preserving_display(self):
         assert "not hue-preserving" in format_report_md(compare_clamp(seven_over(), "agx"))
         assert "not hue-preserving" not in format_report_md(compare_clamp(seven_over()))
@@ -309,10 +346,22 @@ class TestWriteCompare:
 
 class TestReadRender:
     def test_round_trip(self, tmp_path):
-        write_exr(tmp_path / "r.exr", seven_over(), colour_space="acescg")
+        acescg = working_space("ACEScg")
+        write_exr(tmp_path / "r.exr", seven_over(), colour_space=acescg.exr_name, interop_id=acescg.interop_id)
         rgb, space = read_render(tmp_path / "r.exr")
         np.testing.assert_allclose(rgb, seven_over())
-        assert space == "acescg"
+        assert space == "ACEScg"
+
+    @pytest.mark.parametrize(("tag", "expected"), [("acescg", "ACEScg"), ("lin_p3d65", "Display P3"),
+                                                   ("lin_rec2020_scene", "Rec.2020"), ("Adobe RGB", "sRGB")])
+    def test_colour_space_names(self, tmp_path, tag, expected):
+        # Older phonglab renders were tagged with the display's names; unknown tags fall back to sRGB.
+        write_exr(tmp_path / "r.exr", seven_over(), colour_space=tag, interop_id=None)
+        assert read_render(tmp_path / "r.exr")[1] == expected
+
+    def test_interop_id_comes_first(self, tmp_path):
+        write_exr(tmp_path / "r.exr", seven_over(), colour_space="Linear Rec.709 (sRGB)", interop_id="lin_ap1_scene")
+        assert read_render(tmp_path / "r.exr")[1] == "ACEScg"
 
     def test_missing_channels(self, tmp_path):
         path = tmp_path / "rg.exr"

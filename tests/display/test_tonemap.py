@@ -11,6 +11,7 @@ from phonglab.display.tonemap import (
     TONEMAPS,
     colour_hdri_module,
     colour_module,
+    fit_peak,
     luminance,
     luminance_weights,
     tonemap,
@@ -18,6 +19,8 @@ from phonglab.display.tonemap import (
     tonemap_pbr_neutral,
     tonemap_reinhard,
 )
+from phonglab.errors import InputError
+from phonglab.spaces import WORKING_SPACES, working_space
 
 REC709_Y = np.array([0.2126, 0.7152, 0.0722])
 #: A luminance ramp from black to 10**4 (grey, so every operator sees Y = value).
@@ -32,7 +35,14 @@ def _positive_image(seed: int = 3) -> np.ndarray:
 class TestLuminance:
     def test_rec709_weights(self):
         np.testing.assert_allclose(luminance_weights("sRGB"), REC709_Y, atol=1e-4)
-        np.testing.assert_allclose(luminance_weights("ACEScg").sum(), 1.0, atol=1e-6)
+
+    @pytest.mark.parametrize("name", list(WORKING_SPACES))
+    def test_weights_are_the_Y_row_of_the_space_table(self, name):
+        space = working_space(name)
+        np.testing.assert_array_equal(luminance_weights(name), space.matrix_RGB_to_XYZ()[1])
+        np.testing.assert_allclose(luminance_weights(space).sum(), 1.0, atol=1e-15)
+        derived = colour_module().normalised_primary_matrix(space.primaries, space.whitepoint)[1]
+        np.testing.assert_allclose(luminance_weights(name), derived, atol=1e-15)
 
     def test_any_leading_shape(self):
         rgb = _positive_image()
@@ -67,6 +77,11 @@ def test_hue_preserving_operators_keep_rgb_ratios(name):
     np.testing.assert_allclose(out / out[:, :1], rgb / rgb[:, :1], rtol=1e-9)
 
 
+def test_fit_peak_keeps_ratios_and_leaves_in_range_pixels():
+    rgb = np.array([[4.0, 2.0, 1.0], [0.5, 0.25, 0.0], [1.0, 1.0, 1.0], [0.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(fit_peak(rgb), [[1.0, 0.5, 0.25], [0.5, 0.25, 0.0], [1, 1, 1], [0, 0, 0]])
+
+
 class TestColourHdri:
     @pytest.mark.parametrize(
         "name, suffix, params, takes_colourspace",
@@ -89,14 +104,16 @@ class TestColourHdri:
         kwargs = dict(params)
         if takes_colourspace:
             kwargs["colourspace"] = colour_module().RGB_COLOURSPACES["sRGB"]
-        np.testing.assert_array_equal(tonemap(rgb, name, **params), direct(rgb, **kwargs))
+        # colour-hdri derives its luminance from the primaries, as the space table does.
+        np.testing.assert_allclose(tonemap(rgb, name, **params), direct(rgb, **kwargs), rtol=1e-12, atol=1e-15)
 
     def test_colourspace_is_passed(self):
         rgb = _positive_image()
         expected = colour_hdri_module().tonemapping_operator_Schlick1994(
             rgb, colourspace=colour_module().RGB_COLOURSPACES["ACEScg"]
         )
-        np.testing.assert_array_equal(tonemap(rgb, "schlick1994", colourspace="ACEScg"), expected)
+        np.testing.assert_allclose(tonemap(rgb, "schlick1994", colourspace="ACEScg"), expected, rtol=1e-12)
+        assert not np.allclose(tonemap(rgb, "schlick1994", colourspace="sRGB"), expected, rtol=1e-6)
 
 
 class TestReinhard:
@@ -187,11 +204,13 @@ class TestAgX:
         np.testing.assert_allclose(tonemap_agx([1e6] * 3), [self._sigmoid(1.0) ** 2.2] * 3, rtol=1e-3)
 
     def test_other_colourspace_round_trips_grey(self):
-        np.testing.assert_allclose(
-            tonemap_agx([0.18] * 3, colourspace="P3-D65"), tonemap_agx([0.18] * 3), atol=1e-4
-        )
+        # AgX's own output for a grey is not exactly neutral, so the conversion back to P3 moves it slightly.
+        p3 = tonemap_agx([0.18] * 3, colourspace="P3-D65")
+        np.testing.assert_allclose(p3, tonemap_agx([0.18] * 3), atol=1e-4)
+        np.testing.assert_array_equal(tonemap_agx([0.18] * 3, colourspace="lin_p3d65_scene"), p3)
 
 
 def test_unknown_operator_lists_choices():
-    with pytest.raises(ValueError, match="unknown tone curve 'nope'.*agx"):
+    with pytest.raises(InputError, match="unknown tone curve.*'agx'") as info:
         tonemap(np.zeros(3), "nope")
+    assert (info.value.key, info.value.value) == ("method", "nope")
