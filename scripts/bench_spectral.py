@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_shade import make_gbuffer, make_lights  # noqa: E402
 
 from phonglab import LightModel, Material, shade  # noqa: E402
-from phonglab.shading.shade import ShadingWeights, pack_lights  # noqa: E402
+from phonglab.shading.weights import ShadingWeights, pack_lights  # noqa: E402
 from phonglab.spectra.colorimetry import (  # noqa: E402
     Colorimetry,
     SpectralGrid,

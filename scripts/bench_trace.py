@@ -15,7 +15,8 @@ import numpy as np
 import trimesh
 
 from phonglab.geometry.camera import PerspectiveCamera, generate_rays
-from phonglab.geometry.objects import Mesh, Plane, Sphere, Tracer, Transform, trace
+from phonglab.geometry.objects import Mesh, Plane, Sphere, Transform
+from phonglab.geometry.trace import Tracer, trace
 
 
 def bench_scene() -> list:

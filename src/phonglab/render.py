@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry.camera import generate_rays
-from .geometry.objects import GBuffer, Tracer
+from .geometry.trace import GBuffer, Tracer
 from .scene.load import Scene
 from .model.lights import AmbientLight
-from .shading.shade import AOV_NAMES, ShadingWeights, shade
-from .spectra.colorimetry import spectral_weights
+from .shading import AOV_NAMES, ShadingWeights, shade
+from .spectra import spectral_weights
 
 __all__ = ["RenderResult", "render", "AOV_LAYERS"]
 

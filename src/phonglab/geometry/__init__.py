@@ -1,35 +1,46 @@
-"""Geometry: cameras, objects (transforms, shapes, mesh loading) and tracing to a G-buffer."""
+"""Geometry: cameras, objects (transforms, shapes, mesh loading) and tracing to a G-buffer.
 
-from .camera import PerspectiveCamera, OrthographicCamera, Camera, generate_rays, subpixel_offsets
-from .objects import (
-    Transform,
-    Sphere,
-    Plane,
-    Box,
-    Mesh,
-    SceneObject,
-    load_mesh,
-    GBuffer,
-    Tracer,
-    trace,
-    plane_axes,
-)
+`camera` and `objects` import no compiled code; the tracing names (`GBuffer`, `Tracer`, `trace`, numba) load
+on first access (PEP 562), so loading a scene does not import numba.
+"""
+
+from importlib import import_module
+from typing import Any
+
+from .camera import Camera, OrthographicCamera, PerspectiveCamera, generate_rays, subpixel_offsets
+from .objects import Box, Mesh, Plane, SceneObject, Sphere, Transform, load_mesh, plane_axes
+
+_TRACE_NAMES = ("GBuffer", "Tracer", "trace")
+"""Names loaded from `trace` on first access."""
 
 __all__ = [
-    "PerspectiveCamera",
-    "OrthographicCamera",
-    "Camera",
-    "generate_rays",
-    "subpixel_offsets",
-    "Transform",
-    "Sphere",
-    "Plane",
     "Box",
-    "Mesh",
-    "SceneObject",
-    "load_mesh",
+    "Camera",
     "GBuffer",
+    "Mesh",
+    "OrthographicCamera",
+    "PerspectiveCamera",
+    "Plane",
+    "SceneObject",
+    "Sphere",
     "Tracer",
-    "trace",
+    "Transform",
+    "generate_rays",
+    "load_mesh",
     "plane_axes",
+    "subpixel_offsets",
+    "trace",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Load the tracing names (and numba) on first use."""
+    if name in _TRACE_NAMES:
+        value = getattr(import_module(".trace", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_TRACE_NAMES))

@@ -1,11 +1,16 @@
-"""Shading: the per-term weights, the compiled kernel and `shade`, arrays in and arrays out."""
+"""Shading: the per-term weights, the compiled kernel and `shade`, arrays in and arrays out.
 
-from .shade import shade, ShadingWeights, rgb_weights, pack_lights, AOV_NAMES
+Importing this package loads no compiled code: `shade` imports its kernel (`kernel`, numba) on its first
+call, so the spectral weights and the scene can use `ShadingWeights` and `pack_lights` without numba.
+"""
+
+from .shade import shade
+from .weights import AOV_NAMES, ShadingWeights, pack_lights, rgb_weights
 
 __all__ = [
-    "shade",
-    "ShadingWeights",
-    "rgb_weights",
-    "pack_lights",
     "AOV_NAMES",
+    "ShadingWeights",
+    "pack_lights",
+    "rgb_weights",
+    "shade",
 ]

@@ -4,65 +4,90 @@
 polynomials on the IEEE-754 fields, so the loops that call it vectorise; its relative error is within a
 few float32 ulps of ``x ** y`` (measured in tests/test_fastmath.py). In float64 it is ``x ** y``.
 
-These functions are inlined into `shading._shade_kernel`, whose numba cache is keyed on ``shading.py`` alone:
-after editing this file in a source checkout, touch ``shading.py`` (or clear its ``__pycache__``) so the kernel
-is compiled again.
+These functions are inlined into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
+``kernel.py`` alone: after editing this file in a source checkout, touch ``kernel.py`` (or clear its
+``__pycache__``) so the kernel is compiled again.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, Protocol, TypeVar, cast
+
 import numba
 import numpy as np
 from numba.core import types
+from numba.core.typing.templates import Signature
 from numba.extending import intrinsic, overload
 from numba.np import numpy_support
 
-__all__ = ["power", "select", "like"]
+__all__ = ["like", "power", "select"]
 
 _LN2 = 0.6931471805599453
 _TWO_OVER_LN2 = 2.8853900817779268
 _SQRT2 = 1.4142135623730951
 
+_R = TypeVar("_R")
+_S = TypeVar("_S", float, np.float32)
+_Codegen = Callable[[Any, Any, Signature, list[Any]], Any]
+"""What an intrinsic's builder returns besides its signature: (context, IR builder, signature, LLVM args) -> the
+LLVM value (llvmlite has no type information)."""
 
-@intrinsic
-def _bits_of(typingctx, x):
-    """The int32 bit pattern of a float32."""
+
+class _Select(Protocol):
+    """The call signature numba code sees for `select` (an intrinsic is called without its typing context)."""
+
+    def __call__(self, condition: bool | np.bool_, if_true: _R, if_false: _R, /) -> _R: ...
+
+
+def _bits_of_intrinsic(typingctx: object, x: types.Type) -> tuple[Signature, _Codegen] | None:
+    """Return the int32 bit pattern of a float32."""
     if x != types.float32:
         return None
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
         return builder.bitcast(args[0], context.get_value_type(types.int32))
 
     return types.int32(types.float32), codegen
 
 
-@intrinsic
-def _float_of(typingctx, bits):
-    """The float32 whose bit pattern is the int32 ``bits``."""
+def _float_of_intrinsic(typingctx: object, bits: types.Type) -> tuple[Signature, _Codegen] | None:
+    """Return the float32 whose bit pattern is the int32 ``bits``."""
     if bits != types.int32:
         return None
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
         return builder.bitcast(args[0], context.get_value_type(types.float32))
 
     return types.float32(types.int32), codegen
 
 
-@intrinsic
-def select(typingctx, condition, if_true, if_false):
-    """``if_true if condition else if_false`` as one LLVM ``select``: both values are computed, there is
-    no branch, so loops using it vectorise."""
+def _select_intrinsic(
+    typingctx: object, condition: types.Type, if_true: types.Type, if_false: types.Type
+) -> tuple[Signature, _Codegen] | None:
+    """Return ``if_true if condition else if_false`` as one LLVM ``select``.
+
+    Both values are computed and there is no branch, so loops using it vectorise.
+    """
     if condition != types.boolean or if_true != if_false:
         return None
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
         return builder.select(args[0], args[1], args[2])
 
     return if_true(types.boolean, if_true, if_false), codegen
 
 
+# numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
+# numba code sees (the builders above describe them in numba's own types).
+_bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bits_of_intrinsic))
+_float_of = cast(Callable[[np.int32], np.float32], intrinsic(_float_of_intrinsic))
+select = cast(_Select, intrinsic(_select_intrinsic))
+
+
 @numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")
-def _power_float32(x, y):
+def _power_float32(x: np.float32, y: np.float32) -> np.float32:
+    """Return x^y for float32 x ≥ 0, y ≥ 0 from polynomials for log2 and 2^f (see the module docstring)."""
     zero = np.float32(0.0)
     one = np.float32(1.0)
     bits = _bits_of(x)
@@ -89,31 +114,38 @@ def _power_float32(x, y):
     return select(y > zero, result, one)
 
 
-def like(x, value):
+def like(x: _S, value: float) -> _S:
     """``value`` as a number of ``x``'s type (numba promotes float32 mixed with a literal to float64)."""
     return type(x)(value)
 
 
+# An overload's typing function and its implementation must have equal signatures, annotations included
+# (numba compares them), so both stay unannotated.
 @overload(like, inline="always")
-def _like_overload(x, value):
+def _like_overload(x, value):  # type: ignore[no-untyped-def]
+    """Implement `like` in numba code: the literal converted to the scalar type of ``x``."""
     scalar = numpy_support.as_dtype(x).type
     return lambda x, value: scalar(value)
 
 
-def power(x, y):
+def power(x: float, y: float) -> float:
     """x^y for x ≥ 0, y ≥ 0 with 0^0 = 1 (usable from numba code)."""
     if y == 0:
         return 1.0
     return x**y if x > 0 else 0.0
 
 
-@overload(power, inline="always", fastmath={"nsz", "arcp", "contract"})
-def _power_overload(x, y):
+# ``fastmath`` is passed as it always was; numba hands extra keywords to the overload template, and its stub
+# lists only ``jit_options``.
+@overload(power, inline="always", fastmath={"nsz", "arcp", "contract"})  # type: ignore[call-arg]
+def _power_overload(x, y):  # type: ignore[no-untyped-def]  # unannotated like its implementations, see above
+    """Implement `power` in numba code: the polynomial float32 version, else ``x ** y``."""
     if x == types.float32 and y == types.float32:
         return lambda x, y: _power_float32(x, y)
 
-    def exact(x, y):
+    def exact(x, y):  # type: ignore[no-untyped-def]
         zero = like(x, 0)
-        return select(y == zero, zero + 1, select(x > zero, x**y, zero))
+        result: float = select(y == zero, zero + 1, select(x > zero, x**y, zero))
+        return result
 
     return exact

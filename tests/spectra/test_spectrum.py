@@ -1,10 +1,10 @@
-"""Tests for phonglab.spectra.colorimetry: grid, spectrum sources, normalisation, RGB upsampling, bad input."""
+"""Tests for phonglab.spectra.spectrum: the grid, spectrum sources, normalisation, CSV and samples, bad input."""
 
 import numpy as np
 import pytest
 
-from phonglab.spectra.colorimetry import (
-    Colorimetry,
+from phonglab.errors import InputError
+from phonglab.spectra import (
     SpectralGrid,
     Spectrum,
     blackbody,
@@ -14,8 +14,9 @@ from phonglab.spectra.colorimetry import (
     read_csv,
     reflectance,
 )
+from phonglab.spectra._colour import colour_science
 
-import colour  # noqa: E402  (after phonglab.spectra.colorimetry, which imports colour with its matplotlib warning silenced)
+colour = colour_science()  # imported with its optional-dependency warnings silenced, as phonglab does
 
 GRID = SpectralGrid()
 
@@ -23,8 +24,6 @@ GRID = SpectralGrid()
 def xy(XYZ):
     XYZ = np.asarray(XYZ)
     return XYZ[..., :2] / XYZ.sum(axis=-1, keepdims=True)
-
-
 class TestSpectralGrid:
     def test_default(self):
         assert len(GRID) == 85
@@ -53,11 +52,17 @@ class TestSpectralGrid:
     @pytest.mark.parametrize(
         ("kwargs", "message"),
         [({"step": 0}, "step"), ({"start": 300}, "360 <= start"), ({"end": 900}, "830"),
-         ({"step": 8}, "whole"), ({"observer": "CIE 1931 3°"}, "CIE 1931 2°")],
+         ({"step": 8}, "whole"), ({"observer": "CIE 1931 3°"}, "did you mean 'CIE 1931 2 Degree Standard Observer'")],
     )
     def test_bad_grid(self, kwargs, message):
-        with pytest.raises(ValueError, match=message):
+        with pytest.raises(InputError, match=message) as info:
             SpectralGrid(**kwargs)
+        key = next(iter(kwargs))
+        assert info.value.key == ("step" if key == "step" else key) and info.value.value == kwargs[key]
+
+    def test_observer_aliases(self):
+        assert SpectralGrid(observer="10°").observer == "CIE 1964 10 Degree Standard Observer"
+        assert SpectralGrid(observer="cie 1931 2°").observer == "CIE 1931 2 Degree Standard Observer"
 
 
 class TestSources:
@@ -94,13 +99,13 @@ class TestSources:
         ("function", "name", "close"),
         [(illuminant, "D66", "'D65'"), (illuminant, "FL 2", "'FL2'"),
          (reflectance, "BabelColor Average/dark skim", "'BabelColor Average/dark skin'"),
-         (reflectance, "dark skin", "BabelColor Average/dark skin")],
+         (reflectance, "dark skin", "'BabelColor Average/dark skin'")],
     )
-    def test_unknown_names_list_close_matches(self, function, name, close):
-        with pytest.raises(ValueError, match="close matches") as info:
+    def test_unknown_names_suggest_close_matches(self, function, name, close):
+        with pytest.raises(InputError, match=rf"^{function.__name__}: unknown {function.__name__} \(did you mean ") as info:
             function(name)
-        assert repr(name) in str(info.value)
-        assert close in str(info.value)
+        assert (info.value.key, info.value.value) == (function.__name__, name)
+        assert close in info.value.reason
 
     def test_bad_blackbody(self):
         with pytest.raises(ValueError, match="temperature"):
@@ -183,108 +188,3 @@ class TestSpectrum:
     def test_mismatched_lengths(self):
         with pytest.raises(ValueError, match="odd: 3 wavelengths but 2 values"):
             Spectrum([1, 2, 3], [1, 2], "odd")
-
-
-SPACES = ["sRGB", "ACEScg", "Rec.2020", "Display P3"]
-REFLECTANCES = [(0.8, 0.3, 0.05), (0.05, 0.2, 0.6), (0.3, 0.7, 0.2), (0.95, 0.9, 0.85), (0.02, 0.03, 0.01)]
-
-
-class TestColorimetry:
-    @pytest.mark.parametrize("space", SPACES)
-    def test_white_is_unit_rgb(self, space):
-        colorimetry = Colorimetry(space=space)
-        assert GRID.luminance(colorimetry.white.values) == pytest.approx(1.0, abs=1e-14)
-        np.testing.assert_allclose(colorimetry.RGB(colorimetry.white.values), [1, 1, 1], atol=1e-12)
-
-    def test_acescg_white_is_near_d60(self):
-        white = Colorimetry(space="ACEScg").white
-        np.testing.assert_allclose(xy(GRID.XYZ(white.values)), [0.32168, 0.33767], atol=2e-4)
-
-    def test_other_white_adapts(self):
-        colorimetry = Colorimetry(white=illuminant("A"), adaptation="CAT02")
-        np.testing.assert_allclose(colorimetry.RGB(illuminant("A").values), [1, 1, 1], atol=1e-12)
-
-    @pytest.mark.parametrize("space", SPACES)
-    @pytest.mark.parametrize("rgb", REFLECTANCES)
-    def test_jakob_round_trip(self, space, rgb):
-        colorimetry = Colorimetry(space=space)
-        spectrum = colorimetry.reflectance_from_RGB(rgb)
-        assert 0 < spectrum.values.min() and spectrum.values.max() < 1
-        back = colorimetry.RGB(spectrum.values * colorimetry.white.values)
-        np.testing.assert_allclose(back, rgb, atol=1e-4)
-        np.testing.assert_allclose(back, rgb, atol=1e-9)  # the polish makes it exact, not just within 1e-4
-
-    def test_jakob_10_degree_observer(self):
-        colorimetry = Colorimetry(SpectralGrid(observer="CIE 1964 10 Degree Standard Observer"))
-        rgb = (0.7, 0.4, 0.2)
-        back = colorimetry.RGB(colorimetry.reflectance_from_RGB(rgb).values * colorimetry.white.values)
-        np.testing.assert_allclose(back, rgb, atol=1e-9)
-
-    def test_jakob_is_solved_once_per_colour(self, monkeypatch):
-        import phonglab.spectra.colorimetry as spectra
-
-        calls = []
-        solver = spectra.find_coefficients_Jakob2019
-        monkeypatch.setattr(spectra, "find_coefficients_Jakob2019", lambda *a, **k: calls.append(a) or solver(*a, **k))
-        first = Colorimetry().reflectance_from_RGB((0.6, 0.2, 0.4))
-        second = Colorimetry().reflectance_from_RGB((0.6, 0.2, 0.4))
-        Colorimetry().reflectance_from_RGB((0.6, 0.2, 0.41))
-        assert len(calls) == 2
-        np.testing.assert_array_equal(first.values, second.values)
-
-    def test_grey_is_constant(self):
-        np.testing.assert_array_equal(Colorimetry().reflectance_from_RGB((0.4, 0.4, 0.4)).values, np.full(85, 0.4))
-
-    @pytest.mark.parametrize("rgb", [(1.2, 0.5, 0.5), (0.5, -0.1, 0.5)])
-    def test_jakob_range(self, rgb):
-        with pytest.raises(ValueError, match=r"RGB \(.*\): Jakob 2019 needs reflectances in \[0, 1\]"):
-            Colorimetry().reflectance_from_RGB(rgb)
-
-    @pytest.mark.parametrize("rgb", [(0.5, 0.0, 0.0), (0.0, 0.50980392, 0.50980392), (0.5, 0.5, 0.0)])
-    def test_jakob_zero_channels_within_1e4(self, rgb):
-        colorimetry = Colorimetry()
-        spectrum = colorimetry.reflectance_from_RGB(rgb)
-        np.testing.assert_allclose(colorimetry.RGB(spectrum.values * colorimetry.white.values), rgb, atol=1.0001e-4)
-
-    def test_jakob_unreachable_colour(self):
-        with pytest.raises(ValueError, match=r"RGB \(1.0, 0.01, 0.01\): no Jakob 2019 reflectance .* Rec.2020"):
-            Colorimetry(space="Rec.2020").reflectance_from_RGB((1.0, 0.01, 0.01))
-
-    def test_mallett_round_trip_in_srgb(self):
-        colorimetry = Colorimetry(upsampling="Mallett 2019")
-        rgb = np.array([0.8, 0.3, 0.05])
-        spectrum = colorimetry.reflectance_from_RGB(rgb)
-        np.testing.assert_allclose(spectrum.values, rgb @ np.array(
-            colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019.copy().align(GRID.shape).values).T)
-        np.testing.assert_allclose(colorimetry.RGB(spectrum.values * colorimetry.white.values), rgb, atol=2e-3)
-
-    def test_mallett_is_srgb_only(self):
-        with pytest.raises(ValueError, match="'Mallett 2019' works in sRGB only, not in 'ACEScg'"):
-            Colorimetry(space="ACEScg", upsampling="Mallett 2019")
-
-    def test_mallett_range(self):
-        with pytest.raises(ValueError, match=r"RGB \(1.5, 0.5, 0.5\): Mallett 2019"):
-            Colorimetry(upsampling="Mallett 2019").reflectance_from_RGB((1.5, 0.5, 0.5))
-
-    def test_unknown_method(self):
-        with pytest.raises(ValueError, match="upsampling: unknown name 'Jakob 2020'.*'Jakob 2019'"):
-            Colorimetry(upsampling="Jakob 2020")
-
-    def test_unknown_space(self):
-        with pytest.raises(ValueError, match="unknown working space 'Adobe RGB'"):
-            Colorimetry(space="Adobe RGB")
-
-    def test_white_light_is_the_white(self):
-        colorimetry = Colorimetry()
-        np.testing.assert_array_equal(colorimetry.light_from_RGB((1, 1, 1)).values, colorimetry.white.values)
-        np.testing.assert_allclose(colorimetry.light_from_RGB((3, 3, 3)).values, 3 * colorimetry.white.values)
-
-    @pytest.mark.parametrize("space", SPACES)
-    def test_coloured_light_round_trip(self, space):
-        colorimetry = Colorimetry(space=space)
-        light = colorimetry.light_from_RGB((2.0, 1.0, 0.5))
-        np.testing.assert_allclose(colorimetry.RGB(light.values), [2.0, 1.0, 0.5], atol=1e-9)
-
-    def test_negative_light(self):
-        with pytest.raises(ValueError, match=r"lamp: RGB \(1.0, -0.5, 1.0\) has a negative component"):
-            Colorimetry().light_from_RGB((1, -0.5, 1), name="lamp")

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from phonglab import AmbientLight, DirectionalLight, LightModel, Material, PointLight, SpotLight, shade
-from phonglab.shading.shade import ShadingWeights, pack_lights
-from phonglab.spectra.colorimetry import (
+from phonglab.shading.weights import ShadingWeights, pack_lights
+from phonglab.spectra import (
     Colorimetry,
     SpectralGrid,
     SpectralLight,
@@ -20,8 +20,9 @@ from phonglab.spectra.colorimetry import (
     spectral_inputs,
     spectral_weights,
 )
+from phonglab.spectra._colour import colour_science
 
-import colour  # noqa: E402  (after phonglab.spectra.colorimetry, which imports colour with its matplotlib warning silenced)
+colour = colour_science()  # imported with its optional-dependency warnings silenced, as phonglab does
 
 COLORIMETRY = Colorimetry()
 GRID = COLORIMETRY.grid

@@ -1,0 +1,56 @@
+"""Importing phonglab stays light: heavy dependencies load only where their feature is used.
+
+Each case runs in a fresh interpreter and reports which of the heavy modules it has imported.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+HEAVY = ("numba", "colour", "PyOpenColorIO", "trimesh", "embreex")
+TEAPOT = Path(__file__).resolve().parents[1] / "src" / "phonglab" / "data" / "meshes" / "teapot.obj"
+
+
+def heavy_modules_after(code: str) -> set[str]:
+    """The modules of `HEAVY` that ``code`` leaves imported in a fresh interpreter."""
+    report = f"import json, sys; print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+    result = subprocess.run([sys.executable, "-c", f"{code}\n{report}"], capture_output=True, text=True,
+                            check=True, timeout=300)
+    return set(json.loads(result.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize("code", [
+    "import phonglab, phonglab.io",
+    "import phonglab.scene",
+    "import phonglab.shading, phonglab.spectra, phonglab.geometry",
+    "from phonglab import ShadingWeights, AOV_NAMES, LightModel, Material, PointLight",
+])
+def test_imports_load_no_heavy_module(code):
+    assert heavy_modules_after(code) == set()
+
+
+@pytest.mark.parametrize(("code", "loaded"), [
+    ("import numpy as np, phonglab\n"
+     "phonglab.shade(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), [phonglab.PointLight(position=(0, 0, 1))], phonglab.Material())",
+     {"numba"}),
+    ("from phonglab.spectra import illuminant\nilluminant('D65')", {"colour"}),
+    ("import numpy as np\nfrom phonglab.geometry import Box, trace\n"
+     "trace([Box((0, 0, 0), (1, 1, 1))], np.array([[0.0, 0.0, 5.0]]), np.array([[0.0, 0.0, -1.0]]))",
+     {"numba", "embreex"}),
+    ("import numpy as np\nfrom phonglab.geometry import Sphere, trace\n"
+     "trace([Sphere((0, 0, 0), 1.0)], np.array([[0.0, 0.0, 5.0]]), np.array([[0.0, 0.0, -1.0]]))",
+     {"numba"}),
+])
+def test_features_load_only_their_dependency(code, loaded):
+    assert heavy_modules_after(code) == loaded
+
+
+def test_loading_a_mesh_loads_trimesh_only():
+    loaded = heavy_modules_after(f"from phonglab.geometry import load_mesh\nload_mesh({str(TEAPOT)!r})")
+    assert "trimesh" in loaded
+    assert loaded <= {"trimesh", "embreex"}  # trimesh's own ray module imports embreex where it is installed
