@@ -15,7 +15,7 @@ knows the file, a table that knows the key prefix) use `InputError.within`, neve
 from __future__ import annotations
 
 import math
-from typing import Any, Final
+from typing import Any, Final, Self, TypeVar, overload
 
 import numpy as np
 
@@ -91,6 +91,12 @@ class InputError(PhonglabError, ValueError):
         text = self.reason if self.value is NO_VALUE else f"{self.reason}, got {describe_value(self.value)}"
         return ": ".join([*parts, text])
 
+    @overload
+    def within(self, prefix: str | None = None, *, source: str | None = None, cls: None = None) -> Self: ...
+
+    @overload
+    def within(self, prefix: str | None = None, *, source: str | None = None, cls: type[_E]) -> _E: ...
+
     def within(self, prefix: str | None = None, *, source: str | None = None,
                cls: type[InputError] | None = None) -> InputError:
         """A copy of this error seen from further out.
@@ -112,6 +118,9 @@ class InputError(PhonglabError, ValueError):
         """
         return (cls or type(self))(self.reason, key=join_key(prefix, self.key), value=self.value,
                                    source=self.source or source)
+
+
+_E = TypeVar("_E", bound=InputError)
 
 
 class SceneError(InputError):

@@ -1,6 +1,6 @@
 """The Phong model's value objects: lights, materials and the global light model (presets, GL limits)."""
 
-from .light_model import LightModel
+from .light_model import LIGHT_MODEL_PRESETS, LightModel
 from .lights import (
     GL_SPOT_EXPONENT_MAX,
     NO_CUTOFF,
@@ -28,4 +28,5 @@ __all__ = [
     "GL_SHININESS_MAX",
     "GL_MATERIALS",
     "LightModel",
+    "LIGHT_MODEL_PRESETS",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 from .._validate import as_choice, as_flag, as_triple
@@ -10,7 +10,7 @@ from ..errors import InputError
 from .lights import GL_SPOT_EXPONENT_MAX, SpotLight, gl_range_error
 from .materials import GL_SHININESS_MAX, Material
 
-__all__ = ["LightModel"]
+__all__ = ["LIGHT_MODEL_PRESETS", "LightModel"]
 
 SPECULAR_MODELS = ("phong", "blinn")
 CLAMP_MODES = ("none", "final")
@@ -147,3 +147,7 @@ class LightModel:
             "clamp": self.clamp,
             "gl_limits": self.gl_limits,
         }
+
+
+LIGHT_MODEL_PRESETS: dict[str, Callable[..., LightModel]] = {"slides": LightModel.slides, "opengl": LightModel.opengl}
+"""The presets by name (a scene's ``render.model``); each takes the changes to apply as keyword arguments."""

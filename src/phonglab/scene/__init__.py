@@ -1,30 +1,28 @@
-"""Scenes: the value objects a scene file becomes, its schema and the loader."""
+"""Scenes: what a scene file becomes and how.
 
-from .load import (
-    SceneError,
-    Scene,
-    RenderSettings,
-    OutputSettings,
-    load_scene,
-    scene_from_dict,
-    json_schema,
-    SCHEMA,
-    DEFAULT_SCENE,
-)
-from .colours import SpectrumSpec, parse_colour, resolve_colour, SOURCES
+`types`: the value objects; `schema`: the file format and its defaults; `colours`: colour values (triples and
+spectra); `load`: the loader.
+"""
+
+from ..errors import SceneError
+from .colours import SOURCES, SpectrumSpec, parse_colour, resolve_colour
+from .load import DEFAULT_SCENE, load_scene, scene_from_dict
+from .schema import SCHEMA, json_schema
+from .types import OutputSettings, RenderSettings, Scene, SpectralScene
 
 __all__ = [
-    "SceneError",
-    "Scene",
-    "RenderSettings",
-    "OutputSettings",
-    "load_scene",
-    "scene_from_dict",
-    "json_schema",
-    "SCHEMA",
     "DEFAULT_SCENE",
+    "SCHEMA",
+    "SOURCES",
+    "OutputSettings",
+    "RenderSettings",
+    "Scene",
+    "SceneError",
+    "SpectralScene",
     "SpectrumSpec",
+    "json_schema",
+    "load_scene",
     "parse_colour",
     "resolve_colour",
-    "SOURCES",
+    "scene_from_dict",
 ]

@@ -1,13 +1,15 @@
 """Spectral scene files: colour sources, the RGB stand-ins, errors naming the key, and spectral renders."""
 
+import re
+
 import numpy as np
 import pytest
 
 from phonglab.io.exr import read_exr
 from phonglab.output import write_outputs
 from phonglab.render import render
-from phonglab.scene.load import DEFAULT_SCENE, SceneError, load_scene, scene_from_dict
-from phonglab.spectra.colorimetry import Spectrum
+from phonglab.scene import DEFAULT_SCENE, SceneError, load_scene, scene_from_dict
+from phonglab.spectra import Spectrum
 
 BASE = {
     "render": {"width": 24, "height": 16, "samples": 1, "mode": "spectral"},
@@ -67,40 +69,60 @@ class TestColourSources:
 
 
 BAD = [
-    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": "D66"}]},
-     r"^scene.toml: lights\[0\].diffuse: .*'D66'.*D65"),
-    ({"materials": {"m": {"diffuse": "BabelColor Average/dark skinn"}}},
-     r"^scene.toml: materials.m.diffuse: .*dark skin"),
-    ({"materials": {"m": {"diffuse": [1.5, 0.2, 0.2]}}}, r"^scene.toml: materials.m.diffuse: .*1.5"),
-    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": [-1, 0, 0]}]},
-     r"^scene.toml: lights\[0\].diffuse: .*negative"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": "D66"}]}, "lights[0].diffuse", "D66",
+     r"^unknown illuminant \(did you mean 'D65'"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"illuminant": "D66"}}]},
+     "lights[0].diffuse.illuminant", "D66", r"^unknown illuminant \(did you mean 'D65'"),
+    ({"materials": {"m": {"diffuse": "BabelColor Average/dark skinn"}}}, "materials.m.diffuse",
+     "BabelColor Average/dark skinn", r"dark skin"),
+    ({"materials": {"m": {"diffuse": [1.5, 0.2, 0.2]}}}, "materials.m.diffuse", None, r"1.5"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": [-1, 0, 0]}]}, "lights[0].diffuse", None,
+     r"negative"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"rgb": [1, "x", 0]}}]},
+     "lights[0].diffuse.rgb", [1, "x", 0], r"^expected an array of 3 numbers$"),
     ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"samples": [[400, 1], [780, 1]]}}]},
-     r"^scene.toml: lights\[0\].diffuse: .*covers 400"),
+     "lights[0].diffuse", None, r"covers 400"),
     ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"samples": [[360, 1], [500, -1],
                                                                                   [780, 1]]}}]},
-     r"^scene.toml: lights\[0\].diffuse: .*>= 0"),
-    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"bogus": 1}}]},
-     r"^scene.toml: lights\[0\].diffuse: unknown key 'bogus'"),
+     "lights[0].diffuse", None, r">= 0"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"bogus": 1}}]}, "lights[0].diffuse.bogus",
+     None, r"^unknown key in a colour table"),
     ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": {"illuminant": "A", "blackbody": 3}}]},
-     r"^scene.toml: lights\[0\].diffuse: a colour table needs exactly one"),
-    ({"render": dict(BASE["render"], colour_space="AdobeRGB")}, r"^scene.toml: render.colour_space: "),
-    ({"render": dict(BASE["render"], spectral={"upsampling": "Smits 1999"})},
-     r"^scene.toml: render.spectral.upsampling: must be one of"),
-    ({"render": dict(BASE["render"], colour_space="ACEScg", spectral={"upsampling": "Mallett 2019"})},
-     r"^scene.toml: render.spectral.upsampling: 'Mallett 2019' works in sRGB only"),
+     "lights[0].diffuse", {"illuminant": "A", "blackbody": 3}, r"^a colour table needs exactly one"),
+    ({"lights": [{"type": "point", "position": [0, 0, 1], "diffuse": 3}]}, "lights[0].diffuse", 3,
+     r"^expected \[r, g, b\]"),
+    ({"render": dict(BASE["render"], colour_space="AdobeRGB")}, "render.colour_space", None, r"."),
+    ({"render": dict(BASE["render"], spectral={"upsampling": "Smits 1999"})}, "render.spectral.upsampling",
+     "Smits 1999", r"^must be one of"),
+    ({"render": dict(BASE["render"], spectral={"step": 0})}, "render.spectral.step", 0, r"^must be > 0"),
+    ({"render": dict(BASE["render"], spectral={"white": [1, 1, 1]})}, "render.spectral.white", [1, 1, 1],
+     r"^expected a spectrum$"),
+    ({"render": dict(BASE["render"], spectral={"white": {"blackbody": -5}})}, "render.spectral.white.blackbody",
+     -5, r"> 0 K"),
 ]
 
 
-@pytest.mark.parametrize(("sections", "message"), BAD)
-def test_bad_spectral_input_names_the_key(sections, message):
-    with pytest.raises(SceneError, match=message):
+@pytest.mark.parametrize(("sections", "key", "value", "reason"), BAD)
+def test_bad_spectral_input_error_carries_key_and_value(sections, key, value, reason):
+    with pytest.raises(SceneError) as caught:
         scene(**sections)
+    error = caught.value
+    assert (error.source, error.key) == ("scene.toml", key)
+    assert value is None or error.value == value
+    assert re.search(reason, error.reason), error.reason
+    assert str(error).startswith(f"scene.toml: {key}: ")
+
+
+def test_mallett_needs_srgb_names_the_upsampling_key():
+    with pytest.raises(SceneError, match=r"^scene.toml: render.spectral.upsampling: .*'Mallett 2019' works in "
+                                         r"sRGB only"):
+        scene(render=dict(BASE["render"], colour_space="ACEScg", spectral={"upsampling": "Mallett 2019"}))
 
 
 def test_bad_csv_names_file_and_row(tmp_path):
     (tmp_path / "bad.csv").write_text("360,1\n500,x\n780,1\n")
     data = dict(BASE, lights=[{"type": "point", "position": [0, 0, 1], "diffuse": {"csv": "bad.csv"}}])
-    with pytest.raises(SceneError, match=r"^s.toml: lights\[0\].diffuse: .*bad.csv.*2"):
+    with pytest.raises(SceneError, match=r"^s.toml: lights\[0\].diffuse(.csv)?: .*bad.csv.*2"):
         scene_from_dict(data, label="s.toml", folder=tmp_path)
 
 

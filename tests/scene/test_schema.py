@@ -1,0 +1,120 @@
+"""The scene schema: defaults read from the value objects, table checks, and the JSON Schema."""
+
+import dataclasses
+import inspect
+import json
+
+import pytest
+
+from phonglab import PointLight, SpotLight, light_from_gl
+from phonglab.errors import NO_VALUE, InputError
+from phonglab.geometry.camera import OrthographicCamera, PerspectiveCamera
+from phonglab.scene import SCHEMA, OutputSettings, RenderSettings, json_schema, scene_from_dict
+from phonglab.scene.schema import REQUIRED, Field, default_of, read_table
+from phonglab.spectra import Colorimetry, SpectralGrid
+
+
+def dataclass_default(cls, name):
+    return {f.name: f.default for f in dataclasses.fields(cls)}[name]
+
+
+class TestDefaultsAreTheValueObjects:
+    @pytest.mark.parametrize(
+        ("path", "owner", "name"),
+        [
+            (("lights", "spot", "cutoff"), SpotLight, "cutoff"),
+            (("lights", "spot", "exponent"), SpotLight, "exponent"),
+            (("lights", "point", "attenuation"), PointLight, "attenuation"),
+            (("lights", "point", "diffuse"), PointLight, "diffuse"),
+            (("camera", "fov"), PerspectiveCamera, "fov"),
+            (("camera", "height"), OrthographicCamera, "height"),
+            (("render", "spectral", "start"), SpectralGrid, "start"),
+            (("render", "spectral", "end"), SpectralGrid, "end"),
+            (("render", "spectral", "step"), SpectralGrid, "step"),
+            (("render", "spectral", "upsampling"), Colorimetry, "upsampling"),
+            (("render", "width"), RenderSettings, "width"),
+            (("render", "samples"), RenderSettings, "samples"),
+            (("output", "name"), OutputSettings, "name"),
+            (("output", "png", "bits"), OutputSettings, "png_bits"),
+        ],
+    )
+    def test_schema_default_is_the_field_default(self, path, owner, name):
+        field = SCHEMA
+        for key in path:
+            field = field[key]
+        assert field.default == dataclass_default(owner, name)
+
+    def test_gl_light_defaults_are_light_from_gls(self):
+        parameters = inspect.signature(light_from_gl).parameters
+        for key, field in SCHEMA["lights"]["gl"].items():
+            if key != "type":
+                assert field.default == parameters[key].default, key
+
+    def test_loader_fills_in_the_field_defaults(self):
+        scene = scene_from_dict({"camera": {"position": [0, 0, 3]},
+                                 "lights": [{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0]}]})
+        assert scene.lights[0] == SpotLight((0, 1, 0), (0, -1, 0))
+        assert scene.camera.fov == dataclass_default(PerspectiveCamera, "fov") == 45.0
+        assert (scene.render.width, scene.render.height, scene.render.samples) == (640, 360, 2)
+        assert scene.output == OutputSettings()
+
+    def test_default_grid_is_spectral_grids(self):
+        scene = scene_from_dict({"render": {"mode": "spectral"}, "camera": {"position": [0, 0, 3]}})
+        assert scene.spectral.colorimetry.grid == SpectralGrid()
+
+    def test_default_of(self):
+        assert default_of(SpotLight, "cutoff") == 45.0
+        assert default_of(light_from_gl, "spot_cutoff") == 180.0
+        with pytest.raises(TypeError, match="SpotLight.position has no default"):
+            default_of(SpotLight, "position")
+
+
+class TestReadTable:
+    FIELDS = {"n": Field("integer", 1, "", minimum=1), "name": Field("string", REQUIRED, "", ("a", "b")),
+              "v": Field("vec3", (0.0, 0.0, 0.0), ""), "sub": {"x": Field("number", 0.0, "")}}
+
+    def test_values_and_defaults(self):
+        assert read_table({"name": "B", "v": [1, 2, 3]}, self.FIELDS) == {"n": 1, "name": "b", "v": [1, 2, 3]}
+
+    @pytest.mark.parametrize(
+        ("table", "key", "value", "reason"),
+        [
+            ({"name": "a", "nn": 2}, "nn", NO_VALUE, "unknown key (did you mean 'n'?)"),
+            ({}, "name", NO_VALUE, "required key is missing"),
+            ({"name": "a", "n": 0}, "n", 0, "must be >= 1"),
+            ({"name": "c"}, "name", "c", "must be one of 'a', 'b'"),
+            ({"name": "a", "v": [1, 2]}, "v", [1, 2], "expected an array of 3 numbers"),
+            ({"name": "a", "sub": 5}, "sub", 5, "expected a table"),
+            ([1], None, [1], "expected a table"),
+        ],
+    )
+    def test_errors_are_keyed_relative_to_the_table(self, table, key, value, reason):
+        with pytest.raises(InputError) as caught:
+            read_table(table, self.FIELDS)
+        assert (caught.value.key, caught.value.value, caught.value.reason) == (key, value, reason)
+
+
+class TestJsonSchema:
+    def test_is_json_and_covers_every_key(self):
+        schema = json.loads(json.dumps(json_schema()))
+        render = schema["properties"]["render"]["properties"]
+        assert set(render) == set(SCHEMA["render"])
+        assert render["model"]["enum"] == ["slides", "opengl"]
+        light_types = [v["properties"]["type"]["const"] for v in schema["properties"]["lights"]["items"]["oneOf"]]
+        assert light_types == ["ambient", "directional", "point", "spot", "gl"]
+        object_types = [v["properties"]["type"]["const"]
+                        for v in schema["properties"]["objects"]["items"]["oneOf"]]
+        assert object_types == ["sphere", "plane", "box", "mesh"]
+        assert schema["properties"]["camera"]["required"] == ["position"]
+
+    def test_defaults_are_the_value_objects(self):
+        schema = json_schema()
+        assert schema["properties"]["render"]["properties"]["samples"]["default"] == 2
+        assert schema["properties"]["camera"]["properties"]["fov"]["default"] == default_of(PerspectiveCamera, "fov")
+        spot = schema["properties"]["lights"]["items"]["oneOf"][3]["properties"]
+        assert spot["cutoff"]["default"] == 45.0
+        assert spot["attenuation"]["default"] == [1.0, 0.0, 0.0]
+        spectral = schema["properties"]["render"]["properties"]["spectral"]["properties"]
+        grid = SpectralGrid()
+        assert (spectral["start"]["default"], spectral["end"]["default"], spectral["step"]["default"]) == \
+            (grid.start, grid.end, grid.step)
