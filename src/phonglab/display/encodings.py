@@ -58,8 +58,13 @@ def clip(rgb: ArrayLike) -> NDArray[np.floating]:
     ValueError
         If ``rgb`` holds NaN or infinity.
     """
-    array = as_float(rgb)
-    require_finite(array, "rgb")
+    return _unit(rgb, "rgb")
+
+
+def _unit(values: ArrayLike, name: str) -> NDArray[np.floating]:
+    """``values`` as floats (float32 kept), checked finite (`ValueError` naming ``name``), clamped to [0, 1]."""
+    array = as_float(values)
+    require_finite(array, name)
     return np.clip(array, 0.0, 1.0)
 
 
@@ -83,36 +88,19 @@ def srgb_encode(linear: ArrayLike) -> NDArray[np.floating]:
     ValueError
         If ``linear`` holds NaN or infinity.
     """
-    values = as_float(linear)
-    require_finite(values, "linear")
-    values = np.clip(values, 0.0, 1.0)
+    values = _unit(linear, "linear")
     curve = 1.055 * np.power(values, 1.0 / 2.4) - 0.055
     encoded = np.where(values <= SRGB_LINEAR_THRESHOLD, 12.92 * values, curve)
     return encoded.astype(values.dtype, copy=False)
 
 
 def srgb_decode(encoded: ArrayLike) -> NDArray[np.floating]:
-    """Invert :func:`srgb_encode`: sRGB-encoded values to linear.
+    """Invert :func:`srgb_encode` on values clipped to [0, 1].
 
-    Parameters
-    ----------
-    encoded : array_like, shape (...)
-        Encoded values; clipped to [0, 1] first.
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-        Linear values in [0, 1]: ``V / 12.92`` for ``V <= 0.04045``,
-        ``((V + 0.055) / 1.055)**2.4`` above.
-
-    Raises
-    ------
-    ValueError
-        If ``encoded`` holds NaN or infinity.
+    ``V / 12.92`` for ``V <= 0.04045``, ``((V + 0.055) / 1.055)**2.4`` above; shapes, dtypes and errors as
+    :func:`srgb_encode`.
     """
-    values = as_float(encoded)
-    require_finite(values, "encoded")
-    values = np.clip(values, 0.0, 1.0)
+    values = _unit(encoded, "encoded")
     curve = np.power((values + 0.055) / 1.055, 2.4)
     linear = np.where(values <= SRGB_ENCODED_THRESHOLD, values / 12.92, curve)
     return linear.astype(values.dtype, copy=False)
@@ -136,32 +124,14 @@ def gamma22_encode(linear: ArrayLike) -> NDArray[np.floating]:
     ValueError
         If ``linear`` holds NaN or infinity.
     """
-    values = as_float(linear)
-    require_finite(values, "linear")
-    return np.power(np.clip(values, 0.0, 1.0), 1.0 / GAMMA_22).astype(values.dtype, copy=False)
+    values = _unit(linear, "linear")
+    return np.power(values, 1.0 / GAMMA_22).astype(values.dtype, copy=False)
 
 
 def gamma22_decode(encoded: ArrayLike) -> NDArray[np.floating]:
-    """Invert :func:`gamma22_encode`: ``V**2.2`` on values clipped to [0, 1].
-
-    Parameters
-    ----------
-    encoded : array_like, shape (...)
-        Encoded values.
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-        Linear values in [0, 1].
-
-    Raises
-    ------
-    ValueError
-        If ``encoded`` holds NaN or infinity.
-    """
-    values = as_float(encoded)
-    require_finite(values, "encoded")
-    return np.power(np.clip(values, 0.0, 1.0), GAMMA_22).astype(values.dtype, copy=False)
+    """Invert :func:`gamma22_encode`: ``V**2.2`` on values clipped to [0, 1] (shapes, dtypes and errors alike)."""
+    values = _unit(encoded, "encoded")
+    return np.power(values, GAMMA_22).astype(values.dtype, copy=False)
 
 
 @dataclass(frozen=True)
