@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -286,3 +289,24 @@ class TestHuePreserving:
         out = to_display(_SATURATED, display, ev=3.0, **_NEEDS.get(display, {}))
         shift = np.abs(_chromaticity(out, "srgb") - _SATURATED[:, :2] / _SATURATED.sum(axis=1, keepdims=True))
         assert shift.max() > 1e-3
+
+
+def _heavy_modules_after(code):
+    """Which of colour-science, colour-hdri and OpenColorIO ``code`` leaves imported in a fresh interpreter."""
+    report = "import json, sys; print(json.dumps([m for m in ('colour', 'colour_hdri', 'PyOpenColorIO') " \
+             "if m in sys.modules]))"
+    result = subprocess.run([sys.executable, "-c", f"{code}\n{report}"], capture_output=True, text=True, check=True,
+                            timeout=300)
+    return set(json.loads(result.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize(("code", "loaded"), [
+    ("import phonglab.display, phonglab.spaces, phonglab.reports.clamp", set()),
+    ("import numpy as np, phonglab.display as D\n"
+     "D.to_display(np.ones(3), 'reinhard', working_space='ACEScg', encoding='display-p3')", set()),
+    ("import numpy as np, phonglab.display as D\nD.to_display(np.ones(3), 'schlick1994')",
+     {"colour", "colour_hdri"}),
+    ("import numpy as np, phonglab.display as D\nD.to_display(np.ones(3), 'aces')", {"PyOpenColorIO"}),
+])
+def test_heavy_modules_load_only_where_used(code, loaded):
+    assert _heavy_modules_after(code) == loaded
