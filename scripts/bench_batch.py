@@ -1,4 +1,4 @@
-"""Throughput of ``phonglab.batch.jobs.run`` with 1 and 2 local workers: jobs per second, median of a few runs.
+"""Throughput of ``phonglab.batch.run`` with 1 and 2 local workers: jobs per second, median of a few runs.
 
 Every run renders the same batch (the default scene swept over the teapot's shininess and the exposure, small
 pictures) into a fresh folder, so nothing is skipped; the time is the whole `run` call: starting the worker
@@ -14,7 +14,7 @@ import statistics
 import tempfile
 import time
 
-from phonglab.batch.jobs import run
+from phonglab.batch import run
 
 
 def _jobs(count: int, width: int, height: int) -> dict:

@@ -1,33 +1,22 @@
-"""Batch renders: jobs files, the manifest, worker pools and `run`."""
+"""Batches of renders.
 
-from .jobs import (
-    JobsError,
-    Job,
-    BatchResult,
-    load_jobs,
-    run,
-    render_job,
-    add_command,
-    run_command,
-    main,
-    MANIFEST_NAME,
-    EXIT_OK,
-    EXIT_FAILED,
-    EXIT_BAD_JOBS,
-)
+Jobs files (`jobs`), the manifest (`manifest`), where jobs render (`executors`) and `run`, which plans,
+renders and writes a batch. The command line is `phonglab.cli.batch`.
+"""
+
+from ..errors import JobsError
+from .executors import DEFAULT_RECYCLE_AFTER, render_job
+from .jobs import Job, load_jobs
+from .manifest import MANIFEST_NAME
+from .run import BatchResult, run
 
 __all__ = [
-    "JobsError",
-    "Job",
-    "BatchResult",
-    "load_jobs",
-    "run",
-    "render_job",
-    "add_command",
-    "run_command",
-    "main",
+    "DEFAULT_RECYCLE_AFTER",
     "MANIFEST_NAME",
-    "EXIT_OK",
-    "EXIT_FAILED",
-    "EXIT_BAD_JOBS",
+    "BatchResult",
+    "Job",
+    "JobsError",
+    "load_jobs",
+    "render_job",
+    "run",
 ]

@@ -1,40 +1,33 @@
-"""The ``phonglab`` command: argument parsing, exit codes, progress. Orchestrates; computes nothing itself.
+"""The ``phonglab`` command: the parser, dispatch and error reporting. Orchestrates; computes nothing itself.
 
-Exit codes: 0 success, 2 bad input (one line on stderr, no traceback, no output file), 1 anything else.
+Every command returns an `ExitCode` (the one table, `phonglab.cli.exit_codes`); `main` maps what a command
+raises to one line on stderr and its exit code: bad input (an `InputError`, or any ValueError/TypeError) 2,
+an OS error 1, Ctrl-C 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .. import __version__
+from .._lookup import choose
+from ..batch.executors import one_line
+from ..errors import InputError
+from . import batch
+from .exit_codes import ExitCode
+from .progress import Progress
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+__all__ = ["ExitCode", "main"]
 
-
-class _Progress:
-    """A progress bar on stderr when it is a terminal; silent otherwise (a summary line is printed after)."""
-
-    def __init__(self, label: str, enabled: bool) -> None:
-        self.label = label
-        self.enabled = enabled and sys.stderr.isatty()
-        self.start = time.perf_counter()
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled or time.perf_counter() - self.start < 0.5:
-            return
-        width = 30
-        filled = width * done // max(total, 1)
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * done // total:3d}%")
-        if done == total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+_BAR_DELAY = 0.5
+"""Seconds of rendering before the progress bar shows (quick renders show none)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -91,9 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     _display_options(compare, default="reinhard")
 
-    from ..batch.jobs import add_command
-
-    add_command(commands)
+    batch.add_command(commands)
     return parser
 
 
@@ -110,8 +101,10 @@ def _display_options(parser: argparse.ArgumentParser, default: str | None) -> No
 
 
 def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
-    """The scene keys the render options set: {(section, …, key): value} for the options given (--exposure
-    sets output.png.exposure too, which would otherwise win)."""
+    """The scene keys the render options set: {(section, …, key): value} for the options given.
+
+    (--exposure sets output.png.exposure too, which would otherwise win.)
+    """
     given = {
         ("render", "width"): args.width, ("render", "height"): args.height, ("render", "samples"): args.samples,
         ("render", "model"): args.model, ("render", "clamp"): args.clamp,
@@ -138,7 +131,8 @@ def _render(args: argparse.Namespace) -> int:
 
     scene = _load_scene(args.scene, _overrides(args))
     settings = scene.render
-    progress = _Progress(f"rendering {settings.width}×{settings.height}", not args.quiet)
+    progress = Progress(sys.stderr, label=f"rendering {settings.width}×{settings.height}", quiet=args.quiet,
+                        delay=_BAR_DELAY)
     start = time.perf_counter()
     result = render(scene, aovs=args.aovs, progress=progress)
     with warnings.catch_warnings(record=True) as caught:
@@ -150,14 +144,14 @@ def _render(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
         print(f"phonglab: wrote {paths[0]} and {paths[1]} ({settings.width}×{settings.height}, "
               f"{settings.samples ** 2} samples/pixel, {elapsed:.2f} s)", file=sys.stderr)
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _schema(args: argparse.Namespace) -> int:
     from ..scene.load import json_schema
 
     print(json.dumps(json_schema(), indent=2, ensure_ascii=False))
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _displays(args: argparse.Namespace) -> int:
@@ -167,7 +161,7 @@ def _displays(args: argparse.Namespace) -> int:
     width = max(map(len, names))
     for name, description in names.items():
         print(f"{name:<{width}}  {description}")
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _display_params(args: argparse.Namespace) -> dict[str, object]:
@@ -176,15 +170,14 @@ def _display_params(args: argparse.Namespace) -> dict[str, object]:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from ..reports.clamp import read_render, write_compare
     from ..display.transforms import DISPLAYS
+    from ..reports.clamp import read_render, write_compare
 
-    if args.display not in DISPLAYS:
-        raise ValueError(f"--display: unknown display {args.display!r}; choose one of: {', '.join(DISPLAYS)}")
+    display = choose(args.display, DISPLAYS, "display", key="--display")
     encoding = args.encoding or "srgb"
     if args.input.suffix.lower() == ".exr":
         if args.rgb_vs_spectral:
-            raise ValueError(f"{args.input.name}: --rgb-vs-spectral needs a scene file, not a render")
+            raise InputError("needs a scene file, not a render", key="--rgb-vs-spectral", source=args.input.name)
         rgb, space = read_render(args.input)
         samples, provenance = None, {"source": args.input.name}
     else:
@@ -194,39 +187,86 @@ def _compare(args: argparse.Namespace) -> int:
 
             paths = write_rgb_vs_spectral(scene, args.output)
             print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
-            return EXIT_OK
+            return ExitCode.OK
         from ..output import provenance as scene_provenance
         from ..render import render
 
-        result = render(scene, keep_samples=True, progress=_Progress("rendering", True))
+        progress = Progress(sys.stderr, label="rendering", delay=_BAR_DELAY)
+        result = render(scene, keep_samples=True, progress=progress)
         rgb, space, samples = result.rgb, scene.render.colour_space, result.samples
         provenance = scene_provenance(scene)
-    paths = write_compare(args.output, rgb, args.display, ev=args.exposure, working_space=space,
+    paths = write_compare(args.output, rgb, display, ev=args.exposure, working_space=space,
                           encoding=encoding, samples=samples, provenance=provenance, **_display_params(args))
     print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
-    return EXIT_OK
+    return ExitCode.OK
 
 
-_COMMANDS = {"render": _render, "schema": _schema, "displays": _displays, "compare": _compare,
-             "batch": lambda args: args.func(args)}
+@dataclasses.dataclass(frozen=True)
+class _Command:
+    """How a command runs and how its end is reported.
+
+    Attributes
+    ----------
+    run
+        Does the command's work; returns its exit code.
+    interrupted
+        What Ctrl-C makes it say (after ``phonglab: ``).
+    contained
+        Report any other exception on one line with exit code 1 (the batch: a cluster or worker failure is
+        not a bug in phonglab), instead of letting the traceback through.
+    """
+
+    run: Callable[[argparse.Namespace], int]
+    interrupted: str = "interrupted"
+    contained: bool = False
+
+
+_COMMANDS = {"render": _Command(_render), "schema": _Command(_schema), "displays": _Command(_displays),
+             "compare": _Command(_compare),
+             "batch": _Command(batch.run_command, interrupted=batch.INTERRUPTED, contained=True)}
+
+
+def _exit_code(error: Exception, command: _Command) -> ExitCode | None:
+    """The exit code for ``error``, or None to let it through (a bug: its traceback is wanted)."""
+    if isinstance(error, (ValueError, TypeError)):  # InputError, and bad values found deeper down
+        return ExitCode.BAD_INPUT
+    if isinstance(error, OSError) or command.contained:
+        return ExitCode.FAILURE
+    return None
+
+
+def _describe(error: Exception) -> str:
+    """The one line that reports ``error`` (an `InputError` is ``FILE: KEY: reason, got VALUE``)."""
+    if isinstance(error, (ValueError, TypeError)):
+        return str(error)
+    if isinstance(error, OSError):
+        return ": ".join(str(part) for part in (error.filename, error.strerror or error) if part)
+    return one_line(error)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (also used as the console script's)."""
+    """Run the command line; returns the exit code (also the console script's).
+
+    Parameters
+    ----------
+    argv
+        The arguments after ``phonglab`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        An `ExitCode`.
+    """
     args = _parser().parse_args(argv)
+    command = _COMMANDS[args.command]
     try:
-        return _COMMANDS[args.command](args)
-    except (ValueError, TypeError) as error:
-        print(f"phonglab: error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as error:
-        where = f" {error.filename}" if error.filename else ""
-        print(f"phonglab: error:{where}: {error.strerror or error}", file=sys.stderr)
-        return EXIT_FAILURE
+        return command.run(args)
     except KeyboardInterrupt:
-        print("phonglab: interrupted", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        print(f"phonglab: {command.interrupted}", file=sys.stderr)
+        return ExitCode.INTERRUPTED
+    except Exception as error:
+        code = _exit_code(error, command)
+        if code is None:
+            raise
+        print(f"phonglab: error: {_describe(error)}", file=sys.stderr)
+        return code

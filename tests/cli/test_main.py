@@ -1,5 +1,8 @@
-"""The command line end to end: outputs read back by OpenEXR, exrheader and an independent PNG reader;
-metadata; every bad input gives one line, exit code 2, no traceback and no output."""
+"""phonglab.cli.main, the command line end to end.
+
+Outputs read back by OpenEXR, exrheader and an independent PNG reader; metadata; every bad input gives one
+line, exit code 2, no traceback and no output; the one exit-code table.
+"""
 
 import json
 import shutil
@@ -11,8 +14,9 @@ import OpenEXR
 import png as pypng
 import pytest
 
+from phonglab.cli.exit_codes import ExitCode
 from phonglab.cli.main import main
-from phonglab.display.transforms import srgb_encode
+from phonglab.display import srgb_encode
 
 SCENE = """
 [render]
@@ -80,9 +84,9 @@ def read_png(path):
     width, height, rows, info = pypng.Reader(bytes=data).asDirect()
     image = np.vstack([np.asarray(row) for row in rows]).reshape(height, width, 3)
     texts, srgb = {}, False
-    for kind, data in pypng.Reader(bytes=data).chunks():
+    for kind, chunk in pypng.Reader(bytes=data).chunks():
         if kind == b"tEXt":
-            key, value = data.split(b"\0", 1)
+            key, value = chunk.split(b"\0", 1)
             texts[key.decode("latin-1")] = value.decode("latin-1")
         srgb = srgb or kind == b"sRGB"
     return image, info["bitdepth"], texts, srgb
@@ -163,7 +167,8 @@ BAD_SCENES = [
     ("[camera\n", "TOML syntax error"),
     (SCENE.replace("[render]\n", "[render]\ncolour = 1\n"), "render.colour: unknown key"),
     (SCENE.replace("width = 40", "width = 0"), "render.width: must be >= 1, got 0"),
-    (SCENE.replace('material = "glow"', 'material = "lava"'), "objects[1].material: no material named 'lava'"),
+    (SCENE.replace('material = "glow"', 'material = "lava"'),
+     "objects[1].material: unknown material; valid: 'gold', 'glow', got 'lava'"),
     (SCENE.replace("cutoff = 35", "cutoff = 120"), "lights[0].cutoff: must be in [0, 90] or 180, got 120"),
     (SCENE.replace("radius = 0.8", "radius = -0.8"), "objects[0].radius"),
     (SCENE.replace("exponent = 4", "exponent = nan"), "lights[0].exponent: must be finite, got nan"),
@@ -277,3 +282,41 @@ def test_unknown_ocio_view_lists_views_and_writes_nothing(scene_file, tmp_path, 
     message = capsys.readouterr().err
     assert "nope" in message and "ACES 2.0 - SDR 100 nits (Rec.709)" in message
     assert not out.exists()
+
+
+class TestExitCodes:
+    """One table for every command: 0 ok, 1 failure, 2 bad input or usage, 130 interrupted."""
+
+    def test_the_table(self):
+        assert [(code.name, int(code)) for code in ExitCode] == [("OK", 0), ("FAILURE", 1), ("BAD_INPUT", 2),
+                                                                 ("INTERRUPTED", 130)]
+
+    def test_usage_error_is_bad_input(self, capsys):
+        with pytest.raises(SystemExit) as exit_info:
+            main(["render", "--bits", "12"])
+        assert exit_info.value.code == ExitCode.BAD_INPUT
+
+    def test_an_os_error_is_a_failure_on_one_line(self, scene_file, tmp_path, capsys):
+        blocker = tmp_path / "file"
+        blocker.write_text("not a folder")
+        assert main(["render", str(scene_file), "-o", str(blocker / "out"), "-q"]) == ExitCode.FAILURE
+        err = capsys.readouterr().err
+        assert err.startswith("phonglab: error: ") and err.count("\n") == 1 and str(blocker) in err
+
+    def test_ctrl_c_is_interrupted(self, monkeypatch, tmp_path, capsys):
+        import phonglab.cli.batch as batch
+
+        def interrupt(*args, **kwargs):
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(batch, "run", interrupt)
+        jobs = tmp_path / "jobs.toml"
+        jobs.write_text('scenes = ["default"]\n')
+        assert main(["batch", str(jobs), "-o", str(tmp_path / "out")]) == ExitCode.INTERRUPTED == 130
+        assert capsys.readouterr().err == "phonglab: interrupted; run the same command again to resume\n"
+
+    def test_bad_display_suggests_a_name(self, scene_file, tmp_path, capsys):
+        assert main(["compare", str(scene_file), "-o", str(tmp_path / "out"), "--display", "reinhart"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("phonglab: error: --display: unknown display (did you mean 'reinhard'")
+        assert err.rstrip().endswith("got 'reinhart'") and not (tmp_path / "out").exists()

@@ -1,0 +1,320 @@
+"""Where a batch's jobs render: this process, generations of local worker processes, or a Dask cluster.
+
+Workers (local processes, or Dask workers) render a job and return the encoded EXR and PNG as bytes; the
+batch process alone writes the files (temporary name, then rename) and the manifest, so a local run and a
+cluster run produce the same files and the same manifest, and a cluster needs no shared file system. Dask
+workers need phonglab (the same version: provenance is part of the files) and, for scenes other than the
+built-in one, the scene's mesh files at the same paths.
+
+Renders are deterministic and the files carry no time stamps, so the bytes do not depend on the number of
+workers, their threads or the order the jobs finish in. Every executor yields ``(job, result)`` pairs as jobs
+finish, where ``result`` is what `render_job` returns.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import re
+import threading
+import time
+import traceback
+import uuid
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from .. import __version__
+from .._validate import as_integer
+from .jobs import Job
+from .manifest import OUTPUT_KINDS
+
+__all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Outcomes", "check_worker_options", "choose_executor", "one_line",
+           "render_job", "usable_cores"]
+
+DEFAULT_RECYCLE_AFTER = 100
+"""Jobs a local worker process renders before it is replaced by a fresh one."""
+
+Outcomes = Iterator[tuple[Job, dict[str, Any]]]
+"""What an executor yields: each job with its `render_job` result, as the jobs finish."""
+
+_RENDER_LOCK = threading.Lock()
+_ANSI_ESCAPE = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
+
+
+def one_line(error: BaseException) -> str:
+    """``Type: message`` on one line, without terminal colour codes (numba colours its errors)."""
+    return f"{type(error).__name__}: {' '.join(_ANSI_ESCAPE.sub('', str(error)).split())}"
+
+
+def _failure(message: str) -> dict[str, Any]:
+    return {"status": "failed", "error": message, "warnings": [], "timings": {}}
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Rendering one job (runs in a worker)
+
+
+def render_job(job: Job) -> dict[str, Any]:
+    """Render ``job`` and return its encoded files, or the error it raised.
+
+    Runs wherever the job runs (a local worker process, a Dask worker, or this process); it writes nothing
+    outside a private temporary folder. Renders are serialised within a process (a Dask worker's threads
+    would otherwise launch the parallel kernels concurrently).
+
+    Parameters
+    ----------
+    job
+        The job to render.
+
+    Returns
+    -------
+    dict
+        ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
+        ``traceback`` (when failed), ``warnings``, ``timings`` (seconds: ``scene``, ``render``,
+        ``encode``), ``worker`` (host and process id) and ``phonglab_version``.
+    """
+    import socket
+
+    result: dict[str, Any] = {"worker": {"host": socket.gethostname(), "pid": os.getpid()},
+                              "phonglab_version": __version__, "warnings": [], "timings": {}}
+    with _RENDER_LOCK, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result["files"] = _render_files(job, result["timings"])
+            result["status"] = "ok"
+        except Exception as error:
+            result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
+        result["warnings"] = [str(w.message) for w in caught]
+    return result
+
+
+def _render_files(job: Job, timings: dict[str, float]) -> dict[str, bytes]:
+    """Validate, render and encode ``job``; returns kind → file bytes and fills in ``timings`` (s)."""
+    import tempfile
+    from pathlib import Path
+
+    from ..output import write_outputs
+    from ..render import render
+    from ..scene import scene_from_dict
+
+    start = time.perf_counter()
+    scene = scene_from_dict(job.doc, label=f"job {job.index} ({job.name})", folder=job.scene_folder,
+                            sha256=job.scene_sha256, source=Path(job.source_name))
+    timings["scene"] = time.perf_counter() - start
+    start = time.perf_counter()
+    rendered = render(scene, aovs=job.aovs)
+    timings["render"] = time.perf_counter() - start
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="phonglab-batch-") as tmp:
+        paths = dict(zip(OUTPUT_KINDS, write_outputs(scene, rendered, tmp), strict=True))
+        files = {kind: paths[kind].read_bytes() for kind in OUTPUT_KINDS}
+    timings["encode"] = time.perf_counter() - start
+    return files
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Choosing an executor
+
+
+def usable_cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+WORKER_OPTIONS = {"workers": 0, "threads_per_worker": 1, "recycle_after": 1}
+"""The least value of each worker option of `phonglab.batch.run` (None always means its default)."""
+
+
+def check_worker_options(values: Mapping[str, int | None], spell: Callable[[str], str] = str) -> None:
+    """Check worker options against `WORKER_OPTIONS`.
+
+    Parameters
+    ----------
+    values
+        Option name (a key of `WORKER_OPTIONS`) → value, or None for the default.
+    spell
+        How the error names an option (the command line: ``"--threads-per-worker"``).
+
+    Raises
+    ------
+    InputError
+        For a value that is not an integer or is below the option's least value.
+    """
+    for option, value in values.items():
+        if value is not None:
+            as_integer(value, spell(option), minimum=WORKER_OPTIONS[option])
+
+
+def choose_executor(jobs: Sequence[Job], workers: int | None, threads: int | None, recycle_after: int | None,
+                    scheduler: str | None, client: Any, start_method: str | None) -> tuple[str, Outcomes]:
+    """A description of the executor for ``jobs`` and its ``(job, result)`` iterator.
+
+    Parameters are those of `phonglab.batch.run`, checked by `check_worker_options`.
+    """
+    if scheduler is not None or client is not None:
+        where = scheduler if scheduler is not None else "a dask client"
+        return f"dask {where}", _dask(jobs, scheduler, client)
+    cores = usable_cores()
+    workers = cores if workers is None else workers
+    if workers == 0:
+        return "this process", _in_process(jobs)
+    workers = min(workers, len(jobs))
+    threads = threads if threads is not None else max(1, cores // workers)
+    return (f"{workers} local workers × {threads} threads",
+            _local_pool(jobs, workers, threads, recycle_after, start_method))
+
+
+def _in_process(jobs: Sequence[Job]) -> Outcomes:
+    for job in jobs:
+        yield job, render_job(job)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Local worker processes
+
+
+def _init_worker(threads: int, batch_pid: int) -> None:
+    """Start a local worker.
+
+    Limits the compiled kernels' threads so that workers × threads ≤ cores, and ends this process when the
+    batch process is gone (killed, say), instead of waiting for work forever.
+    """
+    import numba
+
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    threading.Thread(target=_exit_with, args=(batch_pid,), name="phonglab-batch-watch", daemon=True).start()
+
+
+def _exit_with(pid: int, interval: float = 0.5) -> None:
+    while True:
+        time.sleep(interval)
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            os._exit(0)
+        except PermissionError:  # the pid was reused by someone else's process: ours is gone
+            os._exit(0)
+
+
+def _mp_context(name: str | None):
+    """The worker start method.
+
+    Forkserver where the platform has it (the forkserver imports phonglab once), else spawn; never fork,
+    which the compiled kernels' thread pools do not survive.
+    """
+    if name is None:
+        name = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    if name == "fork":
+        raise ValueError("the fork start method is not supported (use forkserver or spawn)")
+    context = multiprocessing.get_context(name)
+    if name == "forkserver":
+        context.set_forkserver_preload(["phonglab.batch", "phonglab.render", "phonglab.output"])
+    return context
+
+
+def _local_pool(jobs: Sequence[Job], workers: int, threads: int, recycle_after: int | None,
+                start_method: str | None) -> Outcomes:
+    """Render in ``workers`` processes, replaced by fresh ones every ``workers × recycle_after`` jobs.
+
+    Each *generation* of workers is one process pool that renders up to ``workers × recycle_after`` jobs
+    (the workers share them as they come free, one job each at a time) and is then shut down; the next
+    generation starts fresh processes. (The executor's own ``max_tasks_per_child`` is not used: in CPython
+    before the late-2025/2026 patch releases it stops scheduling when a worker retires, gh-115634.) A
+    worker that dies (killed, out of memory, crashed) breaks its pool: the jobs that were running are
+    rendered again one per pool, so that a job that kills its worker by itself is recorded as failed, and
+    the jobs not yet started go on in a new generation.
+    """
+    context = _mp_context(start_method)
+    size = workers * recycle_after if recycle_after is not None else len(jobs)
+    queue = list(jobs)
+    while queue:
+        generation, queue = queue[:size], queue[size:]
+        broken, unstarted = yield from _generation(generation, workers, threads, context)
+        queue = unstarted + queue
+        for job in broken:
+            lost, _ = yield from _generation([job], 1, threads, context)
+            if lost:
+                yield job, _failure("its worker process died (killed, out of memory or crashed)")
+
+
+def _generation(jobs: Sequence[Job], workers: int, threads: int, context):
+    """Render ``jobs`` in one pool of fresh processes, keeping one job per worker in flight.
+
+    Yields (job, result); returns ``(broken, unstarted)``: the jobs in flight when a worker died, and
+    those not yet submitted then.
+    """
+    executor = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context,
+                                   initializer=_init_worker, initargs=(threads, os.getpid()))
+    waiting = list(reversed(jobs))
+    running: dict[Any, Job] = {}
+    try:
+        while waiting or running:
+            while waiting and len(running) < workers:
+                job = waiting.pop()
+                running[executor.submit(render_job, job)] = job
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in sorted(done, key=lambda f: running[f].index):
+                job = running.pop(future)
+                try:
+                    result = future.result()
+                except BrokenProcessPool:
+                    broken = sorted([job, *running.values()], key=lambda j: j.index)
+                    return broken, list(reversed(waiting))
+                yield job, result
+    finally:
+        _shutdown(executor)
+    return [], []
+
+
+def _shutdown(executor: ProcessPoolExecutor) -> None:
+    """Shut the pool down and make sure none of its processes outlives it.
+
+    (When a worker dies, CPython 3.11's executor can start a replacement just as it terminates the broken
+    pool's processes; that one would wait for work forever.)
+    """
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=True, cancel_futures=True)
+    for process in processes + list((getattr(executor, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
+            process.join(5)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Dask
+
+
+def _dask(jobs: Sequence[Job], scheduler: str | None, client: Any) -> Outcomes:
+    """Render on a Dask distributed cluster; results come back to this process as bytes."""
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise RuntimeError("--scheduler needs dask[distributed] (pip install \"dask[distributed]\")") from None
+    own = client is None
+    if own:
+        client = Client(scheduler, set_as_default=False)
+    run_key = uuid.uuid4().hex[:12]
+    futures = {}
+    try:
+        for job in jobs:
+            future = client.submit(render_job, job, key=f"phonglab-batch-{run_key}-{job.index}", pure=False)
+            futures[future] = job
+        for future in dask_completed(list(futures), loop=client.loop):
+            job = futures[future]
+            try:
+                result = future.result()
+            except Exception as error:  # the worker died, or the task could not run there
+                result = _failure(f"on the cluster: {one_line(error)}")
+            future.release()
+            yield job, result
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+        if own:
+            client.close()

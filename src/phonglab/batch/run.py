@@ -1,0 +1,220 @@
+"""Running a batch: plan what to render from the manifest, render it, write the files and the records.
+
+A run renders the jobs that are neither done nor failed (see `phonglab.batch.manifest`); ``retry_failed``
+renders only the failed ones, ``overwrite`` all of them. Kill a run at any point and start it again: it
+resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from ..io.atomic import atomic_output
+from .executors import DEFAULT_RECYCLE_AFTER, check_worker_options, choose_executor, one_line
+from .jobs import Job, load_jobs
+from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, remove_stale_temporaries, verified
+
+__all__ = ["BatchResult", "ProgressCallback", "run"]
+
+ProgressCallback = Callable[[int, int, dict[str, Any]], None]
+"""A progress callback: ``progress(finished, to_run, record)`` after each job a run renders."""
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """What a batch did.
+
+    Attributes
+    ----------
+    jobs
+        Every job of the batch.
+    actions
+        Job name → what this run did or (dry run) would do: ``"run"``, ``"done"`` (already done, skipped),
+        ``"failed"`` (failed before, skipped without ``retry_failed``) or ``"pending"`` (not done, skipped by
+        ``retry_failed``).
+    records
+        Job name → the job's latest manifest record, after this run.
+    outdir
+        The output folder.
+    """
+
+    jobs: list[Job]
+    actions: dict[str, str]
+    records: dict[str, dict[str, Any]]
+    outdir: Path
+
+    def status(self, job: Job) -> str:
+        """``"ok"``, ``"failed"`` or ``"pending"`` (never finished) for ``job`` after this run."""
+        record = self.records.get(job.name)
+        return record["status"] if record else "pending"
+
+    @property
+    def failed(self) -> list[Job]:
+        """Jobs whose latest record is a failure."""
+        return [job for job in self.jobs if self.status(job) == "failed"]
+
+    @property
+    def exit_code(self) -> int:
+        """The exit code ``phonglab batch`` gives this result: 0 when no job is failed, 1 otherwise.
+
+        (The values come from the command line's one table, `phonglab.cli.exit_codes.ExitCode`.)
+        """
+        from ..cli.exit_codes import ExitCode
+
+        return ExitCode.FAILURE if self.failed else ExitCode.OK
+
+
+def _plan(jobs: Sequence[Job], latest: Mapping[str, dict[str, Any]], outdir: Path, retry_failed: bool,
+          overwrite: bool) -> dict[str, str]:
+    """Job name → ``"run"``, ``"done"``, ``"failed"`` or ``"pending"`` (see `BatchResult.actions`)."""
+    actions = {}
+    for job in jobs:
+        record = latest.get(job.id)
+        failed = bool(record) and record.get("status") == "failed"
+        if overwrite:
+            actions[job.name] = "run"
+        elif retry_failed:
+            actions[job.name] = "run" if failed else ("done" if verified(job, record, outdir) else "pending")
+        elif failed:
+            actions[job.name] = "failed"
+        else:
+            actions[job.name] = "done" if verified(job, record, outdir) else "run"
+    return actions
+
+
+def _write_files(outdir: Path, job: Job, files: Mapping[str, bytes]) -> dict[str, dict[str, Any]]:
+    """Write the job's encoded files into ``outdir``; returns each one's manifest entry."""
+    outputs = {}
+    for kind in OUTPUT_KINDS:
+        data = files[kind]
+        with atomic_output(outdir / f"{job.name}.{kind}") as tmp:
+            tmp.write_bytes(data)
+        outputs[kind] = {"file": f"{job.name}.{kind}", "sha256": hashlib.sha256(data).hexdigest(),
+                         "bytes": len(data)}
+    return outputs
+
+
+def _record(job: Job, result: dict[str, Any], outdir: Path, started: float) -> dict[str, Any]:
+    """Write the job's files (when it succeeded) and return its manifest record."""
+    timings = dict(result.get("timings", {}))
+    record: dict[str, Any] = {
+        "record": "job", "index": job.index, "id": job.id, "name": job.name, "scene": job.scene,
+        "overrides": job.overrides, "sweep": job.sweep, "aovs": job.aovs, "status": result["status"],
+        "error": result.get("error"), "warnings": result.get("warnings", []), "worker": result.get("worker"),
+        "phonglab_version": result.get("phonglab_version"), "outputs": None,
+    }
+    if result.get("traceback"):
+        record["traceback"] = result["traceback"]
+    if record["status"] == "ok" and result.get("phonglab_version") != __version__:
+        record.update(status="failed", error=f"the worker runs phonglab {result.get('phonglab_version')}, "
+                      f"this process {__version__}: the files' provenance would differ")
+    if record["status"] == "ok":
+        start = time.perf_counter()
+        try:
+            record["outputs"] = _write_files(outdir, job, result["files"])
+        except OSError as error:
+            record.update(status="failed", error=f"writing the outputs: {one_line(error)}")
+        timings["write"] = time.perf_counter() - start
+    timings["wall"] = time.time() - started
+    record["timings"] = {key: round(value, 6) for key, value in timings.items()}
+    record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    return record
+
+
+def run(
+    jobs: str | os.PathLike[str] | Mapping[str, Any] | list[Job],
+    outdir: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    threads_per_worker: int | None = None,
+    recycle_after: int | None = DEFAULT_RECYCLE_AFTER,
+    scheduler: str | None = None,
+    client: Any = None,
+    retry_failed: bool = False,
+    overwrite: bool = False,
+    dry_run: bool = False,
+    progress: ProgressCallback | None = None,
+    base_folder: str | os.PathLike[str] | None = None,
+    start_method: str | None = None,
+) -> BatchResult:
+    """Render a batch into ``outdir``, resuming where an earlier run stopped.
+
+    Parameters
+    ----------
+    jobs
+        A jobs file (TOML) or the same document as a dict (see `phonglab.batch.jobs`), or a list of `Job`
+        from `load_jobs`.
+    outdir
+        Output folder (created if needed): ``<name>.exr``, ``<name>.png`` and ``manifest.jsonl``.
+    workers
+        Local worker processes (default: the usable cores); 0 renders in this process. Ignored with
+        ``scheduler`` or ``client``.
+    threads_per_worker
+        Threads of the compiled kernels in each local worker (default: cores // workers, at least 1).
+    recycle_after
+        Jobs a local worker renders before a fresh process replaces it (None: never).
+    scheduler
+        Address of a Dask scheduler (``tcp://HOST:PORT``): render there instead.
+    client
+        An existing ``distributed.Client`` to render with (instead of ``scheduler``).
+    retry_failed
+        Render only the jobs whose latest record is a failure.
+    overwrite
+        Render every job, done or not.
+    dry_run
+        Plan only: return what would be done, render and write nothing.
+    progress
+        Called as ``progress(finished, to_run, record)`` after each job this run renders.
+    base_folder
+        For a dict ``jobs``: the folder scene paths are relative to (default: the current folder).
+    start_method
+        ``"forkserver"`` or ``"spawn"`` for the local workers (default: forkserver where available).
+
+    Returns
+    -------
+    BatchResult
+        The jobs, what was done with each and their latest records.
+
+    Raises
+    ------
+    JobsError
+        If the jobs file or a scene is invalid (nothing is rendered or written).
+    InputError
+        For worker options below their least values (`phonglab.batch.executors.WORKER_OPTIONS`); nothing is
+        rendered or written.
+    """
+    check_worker_options({"workers": workers, "threads_per_worker": threads_per_worker,
+                          "recycle_after": recycle_after})
+    job_list = list(jobs) if isinstance(jobs, list) else load_jobs(jobs, base_folder=base_folder)
+    outdir = Path(outdir)
+    manifest = Manifest(outdir / MANIFEST_NAME)
+    by_id = manifest.latest()
+    actions = _plan(job_list, by_id, outdir, retry_failed, overwrite)
+    records = {job.name: by_id[job.id] for job in job_list if job.id in by_id}
+    result = BatchResult(job_list, actions, records, outdir)
+    to_run = [job for job in job_list if actions[job.name] == "run"]
+    if dry_run or not to_run:
+        return result
+    executor, outcomes = choose_executor(to_run, workers, threads_per_worker, recycle_after, scheduler, client,
+                                         start_method)
+    outdir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(outdir, to_run)
+    with manifest:
+        manifest.append({"record": "run", "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                         "phonglab_version": __version__, "jobs": len(job_list), "to_run": len(to_run),
+                         "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
+        started = time.time()
+        for done, (job, outcome) in enumerate(outcomes, start=1):
+            record = _record(job, outcome, outdir, started)
+            manifest.append(record)
+            records[job.name] = record
+            if progress is not None:
+                progress(done, len(to_run), record)
+    return result

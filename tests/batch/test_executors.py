@@ -1,0 +1,86 @@
+"""phonglab.batch.executors: this process, local worker generations, a worker that dies, Dask."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from helpers.batch_sweep import NAMES, SWEEP, assert_consistent, job_records, outputs
+from phonglab.batch import run
+from phonglab.batch.executors import WORKER_OPTIONS, check_worker_options
+from phonglab.errors import InputError
+
+
+def test_one_and_two_workers_give_identical_bytes(reference, tmp_path):
+    for workers in (1, 2):
+        outdir = tmp_path / f"w{workers}"
+        result = run(SWEEP, outdir, workers=workers, recycle_after=3)
+        assert result.exit_code == 0 and set(result.actions.values()) == {"run"}
+        assert outputs(outdir) == reference
+        assert_consistent(outdir, NAMES)
+    pids = {r["worker"]["pid"] for r in job_records(tmp_path / "w1")}
+    assert len(pids) == 3 and os.getpid() not in pids  # 8 jobs, a fresh process after every 3
+
+
+def test_a_job_that_kills_its_worker_is_recorded_and_the_others_finish(reference, tmp_path):
+    # In a subprocess with a time limit, so that a pool that failed to notice its dead worker fails the
+    # test instead of hanging the suite.
+    tests = Path(__file__).resolve().parents[1]
+    driver = (f"import sys; sys.path.insert(0, {str(tests)!r}); from helpers.batch_sweep import crash_scenario; "
+              f"crash_scenario({str(tmp_path / 'out')!r})")
+    finished = subprocess.run([sys.executable, "-c", driver], capture_output=True, text=True, timeout=90)
+    assert finished.returncode == 0, finished.stderr
+    outcome = json.loads(finished.stdout.splitlines()[-1])
+    assert outcome["failed"] == ["crash"] and "worker process died" in outcome["error"]
+    assert outputs(tmp_path / "out") == reference
+
+
+@pytest.mark.parametrize(("option", "value"), [("workers", -1), ("threads_per_worker", 0), ("recycle_after", 0),
+                                               ("workers", 1.5)])
+def test_worker_options_below_their_least_value_are_bad_input(tmp_path, option, value):
+    with pytest.raises(InputError) as info:
+        run(SWEEP, tmp_path / "out", **{option: value})
+    assert (info.value.key, info.value.value) == (option, value)
+    assert not (tmp_path / "out").exists()
+
+
+def test_worker_options_are_spelled_as_the_caller_names_them():
+    with pytest.raises(InputError) as info:
+        check_worker_options({"threads_per_worker": 0}, spell=lambda name: name.upper())
+    assert str(info.value) == f"THREADS_PER_WORKER: must be >= {WORKER_OPTIONS['threads_per_worker']}, got 0"
+    check_worker_options({"workers": 0, "threads_per_worker": None, "recycle_after": 1})
+
+
+def _dask_run(tmp_path: Path, processes: bool, workers: int) -> Path:
+    distributed = pytest.importorskip("distributed")
+    outdir = tmp_path / f"dask-{processes}"
+    with distributed.LocalCluster(processes=processes, n_workers=workers, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        result = run(SWEEP, outdir, scheduler=cluster.scheduler_address)
+    assert result.exit_code == 0
+    return outdir
+
+
+@pytest.mark.parametrize("processes, workers", [(False, 1), (True, 2)])
+def test_dask_renders_the_same_bytes_and_manifest(reference, tmp_path, processes, workers):
+    outdir = _dask_run(tmp_path, processes, workers)
+    assert outputs(outdir) == reference
+    assert_consistent(outdir, NAMES)
+    local = tmp_path / "local"
+    run(SWEEP, local, workers=0)
+    strip = ("timings", "worker", "finished")
+
+    def view(folder):
+        return sorted(({k: v for k, v in r.items() if k not in strip} for r in job_records(folder)),
+                      key=lambda r: r["index"])
+
+    assert view(outdir) == view(local)
+    if processes:
+        assert {r["worker"]["pid"] for r in job_records(outdir)} - {os.getpid()}
+    # resuming a cluster run locally finds everything done
+    assert set(run(SWEEP, outdir, workers=0).actions.values()) == {"done"}

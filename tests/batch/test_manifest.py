@@ -1,0 +1,117 @@
+"""phonglab.batch.manifest: resume after a crash, output verification, partial lines, SIGKILL at any point."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from helpers.batch_sweep import (
+    NAMES,
+    SWEEP,
+    SWEEP_TOML,
+    assert_consistent,
+    complete_records,
+    job_records,
+    manifest,
+    outputs,
+    write_toml,
+)
+from phonglab.batch import MANIFEST_NAME, run
+from phonglab.batch.manifest import Manifest
+
+
+class TestManifest:
+    def test_appends_whole_lines_and_cuts_a_partial_last_line(self, tmp_path):
+        path = tmp_path / MANIFEST_NAME
+        with Manifest(path) as m:
+            m.append({"record": "job", "id": "a", "status": "ok"})
+        with open(path, "ab") as stream:
+            stream.write(b'{"record": "job", "id": "b", "sta')  # cut short by a crash
+        assert [r["id"] for r in Manifest(path).records()] == ["a"]
+        with Manifest(path) as m:
+            m.append({"record": "job", "id": "a", "status": "failed"})
+        assert path.read_bytes().count(b"\n") == 2 and path.read_bytes().endswith(b"\n")
+        assert Manifest(path).latest() == {"a": {"record": "job", "id": "a", "status": "failed"}}
+
+    def test_a_missing_manifest_has_no_records(self, tmp_path):
+        assert Manifest(tmp_path / MANIFEST_NAME).records() == []
+
+
+def test_resume_skips_verified_outputs_and_redoes_the_rest(reference, tmp_path):
+    outdir = tmp_path / "out"
+    run(SWEEP, outdir, workers=0)
+    first = len(job_records(outdir))
+    truncated, foreign, missing, tampered = (outdir / f"{n}" for n in (
+        "default-s4-ev-1.exr", "default-s16-ev1.png", "default-s64-ev-1.exr", "default-s128-ev1.png"))
+    truncated.write_bytes(truncated.read_bytes()[:100])            # a partial file
+    foreign.write_bytes(reference["default-s4-ev1.png"])           # a valid PNG, but not this job's
+    missing.unlink()
+    tampered.write_bytes(tampered.read_bytes() + b"\0")            # readable header, wrong hash
+    stale = outdir / ".default-s4-ev-1.exr.tmp-abc123"             # what a crash mid-write leaves
+    stale.write_bytes(b"partial")
+    result = run(SWEEP, outdir, workers=0)
+    rerun = sorted(r["name"] for r in job_records(outdir)[first:])
+    assert rerun == ["default-s128-ev1", "default-s16-ev1", "default-s4-ev-1", "default-s64-ev-1"]
+    assert sum(a == "done" for a in result.actions.values()) == 4
+    assert outputs(outdir) == reference
+    assert_consistent(outdir, NAMES)
+    # everything verified: nothing runs, the manifest is unchanged
+    size = (outdir / MANIFEST_NAME).stat().st_size
+    assert set(run(SWEEP, outdir, workers=0).actions.values()) == {"done"}
+    assert (outdir / MANIFEST_NAME).stat().st_size == size
+
+
+def test_foreign_file_without_a_record_is_replaced(reference, tmp_path):
+    outdir = tmp_path / "out"
+    outdir.mkdir()
+    (outdir / "default-s4-ev1.exr").write_bytes(reference["default-s64-ev1.exr"])
+    assert run(SWEEP, outdir, workers=0).actions["default-s4-ev1"] == "run"
+    assert outputs(outdir) == reference
+
+
+def test_partial_manifest_line_is_repaired(reference, tmp_path):
+    outdir = tmp_path / "out"
+    run(dict(SWEEP, grid={"materials.teapot.shininess": [4], "output.exposure": [-1, 1]}), outdir, workers=0)
+    with open(outdir / MANIFEST_NAME, "ab") as stream:
+        stream.write(b'{"record": "job", "name": "default-s16-ev-1", "sta')  # cut short by a crash
+    run(SWEEP, outdir, workers=0)
+    assert_consistent(outdir, NAMES)
+    assert outputs(outdir) == reference
+
+
+def test_sigkill_at_several_points_then_resume(reference, tmp_path):
+    """Kill the whole batch (parent and workers) with SIGKILL after 0, 2 and 5 finished jobs; each rerun
+    resumes; the final outputs are the uninterrupted run's bytes and the manifest is consistent."""
+    jobs = write_toml(tmp_path / "jobs.toml", SWEEP_TOML)
+    outdir = tmp_path / "out"
+    command = [sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(outdir), "--workers", "2", "-q"]
+    done_before: set[str] = set()
+    for kill_after in (0, 2, 5):
+        process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE)
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and process.poll() is None:
+                records = complete_records(outdir)
+                if any(r.get("record") == "run" for r in records) and \
+                        sum(r.get("record") == "job" for r in records) >= len(done_before) + kill_after:
+                    break
+                time.sleep(0.002)
+        finally:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+            process.stderr.close()
+        assert process.returncode == -signal.SIGKILL, "the batch finished before it could be killed"
+        ok = {r["name"] for r in complete_records(outdir) if r.get("record") == "job" and r.get("status") == "ok"}
+        assert done_before <= ok
+        done_before = ok
+    assert len(done_before) < len(NAMES)
+    finished = subprocess.run(command, capture_output=True, text=True, timeout=60)
+    assert finished.returncode == 0, finished.stderr
+    assert outputs(outdir) == reference
+    assert_consistent(outdir, NAMES)
+    last_run = max(i for i, r in enumerate(manifest(outdir)) if r["record"] == "run")
+    rendered_last = {r["name"] for r in manifest(outdir)[last_run:] if r["record"] == "job"}
+    assert not rendered_last & done_before  # what was recorded done was not rendered again

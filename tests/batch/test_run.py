@@ -1,0 +1,101 @@
+"""phonglab.batch.run: the files and their provenance, failures, overwrite, dry runs, the result."""
+
+from __future__ import annotations
+
+import hashlib
+import tempfile
+from pathlib import Path
+
+import phonglab
+import phonglab.batch
+import phonglab.errors
+from helpers.batch_sweep import NAMES, OVERFLOW, SWEEP, job_records, outputs
+from phonglab.batch import BatchResult, load_jobs, run
+from phonglab.cli.exit_codes import ExitCode
+from phonglab.io.exr import read_exr
+from phonglab.io.png import read_png
+
+
+def read_exr_bytes(data: bytes):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "x.exr"
+        path.write_bytes(data)
+        return read_exr(path)
+
+
+def test_public_names():
+    assert callable(run) and run.__module__ == "phonglab.batch.run"  # the function, not its module
+    assert {"run", "load_jobs", "Job", "BatchResult", "JobsError", "MANIFEST_NAME"} <= set(phonglab.batch.__all__)
+    assert phonglab.batch.JobsError is phonglab.errors.JobsError and phonglab.batch.MANIFEST_NAME == "manifest.jsonl"
+
+
+def test_outputs_are_the_renders_with_provenance(reference):
+    rgb, header, _ = read_exr_bytes(reference["default-s16-ev1.exr"])
+    assert rgb.shape == (24, 32, 3)
+    assert header["scene"] == "default.toml" and header["phonglab_version"] == phonglab.__version__
+    assert not any("time" in key.lower() or "date" in key.lower() for key in header if key not in
+                   ("lineOrder",))
+    jobs = {j.name: j for j in load_jobs(SWEEP)}
+    assert header["scene_sha256"] == jobs["default-s16-ev1"].scene_sha256
+    # exposure changes the PNG's pixels only; the shininess changes the EXR's
+    assert (read_exr_bytes(reference["default-s16-ev-1.exr"])[0] == rgb).all()
+    assert not (read_exr_bytes(reference["default-s64-ev1.exr"])[0] == rgb).all()
+    assert reference["default-s16-ev1.png"] != reference["default-s16-ev-1.png"]
+
+
+def test_png_outputs_are_readable(reference, tmp_path):
+    path = tmp_path / "x.png"
+    path.write_bytes(reference["default-s4-ev1.png"])
+    image, text, srgb = read_png(path)
+    assert image.shape == (24, 32, 3) and srgb and text["exposure_ev"] == "1"
+
+
+def _assert_consistent_subset(outdir: Path, names) -> None:
+    latest = {r["name"]: r for r in job_records(outdir) if r["status"] == "ok"}
+    assert sorted(latest) == sorted(names)
+    for name in names:
+        for kind in ("exr", "png"):
+            data = (outdir / f"{name}.{kind}").read_bytes()
+            assert latest[name]["outputs"][kind]["sha256"] == hashlib.sha256(data).hexdigest()
+
+
+def test_failing_job_is_recorded_and_the_others_finish(tmp_path):
+    doc = dict(SWEEP, jobs=[OVERFLOW])
+    outdir = tmp_path / "out"
+    result = run(doc, outdir, workers=2)
+    assert result.exit_code == ExitCode.FAILURE == 1 and [j.name for j in result.failed] == ["overflow"]
+    record = result.records["overflow"]
+    assert record["status"] == "failed" and record["outputs"] is None
+    assert "NaN or infinite" in record["error"] and "Traceback" in record["traceback"]
+    assert not (outdir / "overflow.exr").exists() and not (outdir / "overflow.png").exists()
+    _assert_consistent_subset(outdir, NAMES)
+    # a plain rerun leaves the failure alone; retry_failed reruns only it
+    again = run(doc, outdir, workers=0)
+    assert again.actions["overflow"] == "failed" and again.exit_code == 1
+    before = len(job_records(outdir))
+    retried = run(doc, outdir, workers=0, retry_failed=True)
+    assert [r["name"] for r in job_records(outdir)[before:]] == ["overflow"]
+    assert retried.actions["overflow"] == "run" and set(retried.actions.values()) == {"run", "done"}
+
+
+def test_overwrite_renders_everything_again(reference, tmp_path):
+    outdir = tmp_path / "out"
+    assert run(SWEEP, outdir, workers=0).exit_code == ExitCode.OK == 0
+    result = run(SWEEP, outdir, workers=0, overwrite=True)
+    assert set(result.actions.values()) == {"run"} and len(job_records(outdir)) == 16
+    assert outputs(outdir) == reference
+
+
+def test_dry_run_plans_and_writes_nothing(tmp_path):
+    result = run(SWEEP, tmp_path / "out", dry_run=True)
+    assert isinstance(result, BatchResult) and set(result.actions.values()) == {"run"}
+    assert [result.status(job) for job in result.jobs] == ["pending"] * 8 and result.exit_code == 0
+    assert not (tmp_path / "out").exists()
+
+
+def test_progress_is_called_once_per_rendered_job(tmp_path):
+    calls = []
+    doc = dict(SWEEP, grid={"materials.teapot.shininess": [4, 16], "output.exposure": [0]})
+    run(doc, tmp_path / "out", workers=0, progress=lambda done, total, record: calls.append(
+        (done, total, record["name"], record["status"])))
+    assert calls == [(1, 2, "default-s4-ev0", "ok"), (2, 2, "default-s16-ev0", "ok")]
