@@ -12,20 +12,26 @@ att_i = 1/(k_c + k_l‖p−l‖ + k_q‖p−l‖²) and spot_i = (−d_i·s)^τ 
 The products R ⊙ I are formed here from the light and material objects (not from phonglab's packed tables),
 so the comparison checks phonglab's packing as well as its arithmetic.
 
-The environment must be set before this module is imported: ``PYOPENGL_PLATFORM=osmesa`` (and
-``LP_NUM_THREADS`` for llvmpipe's rasteriser threads).
+The OSMesa context is the one the Mesa conformance tests use (``tests/helpers/osmesa.py``, which sets
+``PYOPENGL_PLATFORM=osmesa`` on import; this module puts ``tests/`` on ``sys.path`` for it). Set
+``LP_NUM_THREADS`` (llvmpipe's rasteriser threads) before this module is imported.
 """
 
 from __future__ import annotations
 
 import math
-import os
+import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MesaUnavailable", "GlslPhong", "FRAGMENT_SHADER"]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from helpers.osmesa import MesaUnavailable, OSMesaContext
+
+__all__ = ["FRAGMENT_SHADER", "GlslPhong", "MesaUnavailable"]
 
 VERTEX_SHADER = """#version 130
 void main() {
@@ -79,47 +85,22 @@ void main() {
 """
 
 
-class MesaUnavailable(RuntimeError):
-    """OSMesa, PyOpenGL's binding to it, or a float framebuffer is not available."""
-
-
 def _triple(values) -> tuple[float, float, float]:
     return tuple(float(v) for v in values)  # type: ignore[return-value]
 
 
 class GlslPhong:
-    """An OSMesa context with a ``width`` × ``height`` RGBA float framebuffer that shades a P/N G-buffer."""
+    """A P/N G-buffer shaded with the slide model's fragment shader.
+
+    It draws into the shared OSMesa float context (`helpers.osmesa`) of ``width`` × ``height`` pixels.
+    """
 
     def __init__(self, width: int, height: int) -> None:
-        if os.environ.get("PYOPENGL_PLATFORM") != "osmesa":
-            raise MesaUnavailable("PYOPENGL_PLATFORM must be 'osmesa' before OpenGL is imported")
-        try:
-            from OpenGL import GL, arrays, osmesa
-        except Exception as exc:  # ImportError, or PyOpenGL failing to load libOSMesa
-            raise MesaUnavailable(f"PyOpenGL's OSMesa platform cannot be loaded: {exc!r}") from exc
-        self.GL, self._osmesa = GL, osmesa
-        self.width, self.height = int(width), int(height)
-        try:
-            ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 0, 0, 0, None)
-        except Exception as exc:
-            raise MesaUnavailable(f"OSMesaCreateContextExt failed: {exc!r}") from exc
-        if not ctx:
-            raise MesaUnavailable("OSMesaCreateContextExt returned no context")
-        self._ctx = ctx
-        self._buffer = arrays.GLfloatArray.zeros((self.height, self.width, 4))
-        if not osmesa.OSMesaMakeCurrent(ctx, self._buffer, GL.GL_FLOAT, self.width, self.height):
-            osmesa.OSMesaDestroyContext(ctx)
-            self._ctx = None
-            raise MesaUnavailable(f"OSMesaMakeCurrent with a {self.width}x{self.height} GL_FLOAT buffer failed")
-        self.renderer = GL.glGetString(GL.GL_RENDERER).decode()
-        self.version = GL.glGetString(GL.GL_VERSION).decode()
-        component = int(GL.glGetFramebufferAttachmentParameteriv(
-            GL.GL_FRAMEBUFFER, GL.GL_FRONT_LEFT, GL.GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE))
-        self.red_bits = int(GL.glGetIntegerv(GL.GL_RED_BITS))
-        if component != GL.GL_FLOAT or self.red_bits != 32:
-            self.close()
-            raise MesaUnavailable(f"the framebuffer is not 32-bit float (component type 0x{component:04x}, "
-                                  f"{self.red_bits} red bits)")
+        self._context = OSMesaContext(width, height)
+        self._context.require_float32()
+        GL = self.GL = self._context.GL
+        self.width, self.height = self._context.width, self._context.height
+        self.renderer, self.version = self._context.info.renderer, self._context.info.version
         # No clamp anywhere: the slide model is HDR, and GL_FIXED_ONLY already means "no clamp" for a float
         # buffer, but say so.
         for target in (GL.GL_CLAMP_VERTEX_COLOR, GL.GL_CLAMP_FRAGMENT_COLOR, GL.GL_CLAMP_READ_COLOR):
@@ -132,24 +113,20 @@ class GlslPhong:
         self._lights = -1
         # One triangle covering the viewport (no diagonal seam through the picture).
         self._triangle = np.array([[-1.0, -1.0], [3.0, -1.0], [-1.0, 3.0]], dtype=np.float32)
-        self._check("context creation")
+        self._context.check("context creation")
 
     # -- plumbing ---------------------------------------------------------------------------------------------
     def close(self) -> None:
-        if self._ctx is not None:
-            self._osmesa.OSMesaDestroyContext(self._ctx)
-            self._ctx = None
+        self._context.close()
 
-    def __enter__(self) -> "GlslPhong":
+    def __enter__(self) -> GlslPhong:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     def _check(self, where: str) -> None:
-        error = self.GL.glGetError()
-        if error != self.GL.GL_NO_ERROR:
-            raise RuntimeError(f"GL error 0x{int(error):04x} after {where}")
+        self._context.check(where)
 
     def _compile(self, lights: int) -> None:
         GL = self.GL
@@ -257,8 +234,4 @@ class GlslPhong:
 
     def read(self) -> np.ndarray:
         """The colour buffer as (height, width, 3) float32 (``glReadPixels`` with ``GL_FLOAT``)."""
-        GL = self.GL
-        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
-        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGBA, GL.GL_FLOAT)
-        self._check("reading the framebuffer")
-        return np.asarray(data, dtype=np.float32).reshape(self.height, self.width, 4)[..., :3].copy()
+        return self._context.read()[..., :3].copy()

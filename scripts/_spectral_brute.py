@@ -3,10 +3,10 @@
 For each wavelength λ_k of the grid the kernel shades the scene with scalar weights R_t(λ_k)·I_t,i(λ_k)
 (three wavelengths at a time, one per channel), and the (..., K) spectral radiance is integrated to
 working-space RGB with the grid's colour matching functions. Phong's geometric factors are recomputed for
-every wavelength, which is exactly the work the factorised weights of `phonglab.spectra.colorimetry` avoid; the two must
+every wavelength, which is exactly the work the factorised weights of `phonglab.spectra` avoid; the two must
 agree to rounding.
 
-The spectra come from `phonglab.spectra.colorimetry.Colorimetry`'s public upsampling (``reflectance_from_RGB``,
+The spectra come from `phonglab.spectra.Colorimetry`'s public upsampling (``reflectance_from_RGB``,
 ``light_from_RGB``), the same functions spectral mode applies to RGB triples.
 """
 

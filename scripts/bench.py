@@ -11,7 +11,7 @@ peer
     One 1920×1080 float32 G-buffer (P, N) and 8 point and spot lights (`bench_shade.make_gbuffer`,
     `bench_shade.make_lights`), shaded with the slide model by: Mesa llvmpipe running a per-pixel GLSL
     fragment shader through OSMesa (float textures in, float framebuffer out, ``LP_NUM_THREADS`` threads);
-    phonglab ``shade()`` in RGB and, where `phonglab.spectra.colorimetry` exists, with spectral weights; and a naive numpy
+    phonglab ``shade()`` in RGB and, where `phonglab.spectra` exists, with spectral weights; and a naive numpy
     implementation. Runs are interleaved (one of each per round) so background load hits all alike; medians
     and ratios to llvmpipe are reported with the largest difference of each image from phonglab's.
 spectral
@@ -56,8 +56,9 @@ import subprocess
 import sys
 import tempfile
 import time
-import types
 from pathlib import Path
+
+from _bench_report import evaluate_targets, loglog_fit, markdown, plot
 
 SCRIPTS = Path(__file__).resolve().parent
 SCHEMA_VERSION = 1
@@ -66,13 +67,6 @@ USER_ENVIRONMENT = dict(os.environ)
 SPECTRAL_GRID = (380.0, 780.0, 5.0)  # 81 samples
 GLOBAL_AMBIENT = (0.02, 0.02, 0.02)
 
-TARGETS = {
-    "shading": "phonglab RGB ≤ 0.5× llvmpipe's time",
-    "spectral": "spectral ≤ 1.05× RGB frame time",
-    "exponent": "time ∝ (pixels·lights)^b with 0.95 ≤ b ≤ 1.05",
-    "memory": "peak ≤ 300 MB baseline + 100 bytes per pixel",
-    "batch": "2 workers ≥ 1.8× the jobs/s of 1",
-}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -124,8 +118,10 @@ after a parallel region) have gone to sleep and do not compete with the next one
 
 
 def interleaved(calls: dict, repeats: dict | int, warm_up: bool = True) -> dict[str, list[float]]:
-    """Time each callable ``repeats[name]`` times, one of each per round (after one untimed call each, unless
-    the caller has warmed them up)."""
+    """Time each callable ``repeats[name]`` times, one of each per round.
+
+    Each is called once untimed first, unless the caller has warmed them up.
+    """
     counts = {name: repeats if isinstance(repeats, int) else repeats[name] for name in calls}
     if warm_up:
         for call in calls.values():
@@ -143,7 +139,7 @@ def interleaved(calls: dict, repeats: dict | int, warm_up: bool = True) -> dict[
 
 def paired_ratio(numerator: list[float], denominator: list[float]) -> float:
     """Median over rounds of numerator/denominator measured in the same round."""
-    return median([a / b for a, b in zip(numerator, denominator)])
+    return median([a / b for a, b in zip(numerator, denominator, strict=True)])
 
 
 def difference(image, reference) -> dict:
@@ -154,14 +150,6 @@ def difference(image, reference) -> dict:
     peak = float(np.max(np.abs(reference)))
     return {"max_abs": float(delta.max()), "mean_abs": float(delta.mean()),
             "max_rel_to_peak": float(delta.max() / peak) if peak > 0 else float("nan"), "reference_peak": peak}
-
-
-def loglog_fit(x, y) -> tuple[float, float]:
-    """(exponent b, prefactor a) of y ≈ a·x^b by least squares on logarithms."""
-    import numpy as np
-
-    b, log_a = np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)
-    return float(b), float(math.exp(log_a))
 
 
 def finite_or_null(value):
@@ -199,20 +187,21 @@ def scene_objects(count: int):
 
 def gbuffer(width: int, height: int):
     import numpy as np
+
     from bench_shade import make_gbuffer
 
     return make_gbuffer(width, height, np.float32)
 
 
 def spectral_support():
-    """(phonglab.spectra.colorimetry, None), or (None, why not)."""
+    """(phonglab.spectra, None), or (None, why not)."""
     try:
         from phonglab import spectra
     except ImportError as error:
-        return None, f"phonglab.spectra.colorimetry cannot be imported ({error})"
+        return None, f"phonglab.spectra cannot be imported ({error})"
     missing = [name for name in ("spectral_inputs", "Colorimetry", "SpectralGrid") if not hasattr(spectra, name)]
     if missing:
-        return None, f"phonglab.spectra.colorimetry has no {', '.join(missing)}"
+        return None, f"phonglab.spectra has no {', '.join(missing)}"
     return spectra, None
 
 
@@ -341,8 +330,11 @@ def bench_spectral(settings: dict) -> dict:
 
 
 def affine_fit(points: list[dict]) -> dict:
-    """Least squares t = c + α·pixels + β·pixels·lights: the fixed per-pixel cost α and the cost β of one light
-    at one pixel, both in ns; ``alpha_in_lights`` = α/β says how many lights' work the fixed part is worth."""
+    """Fit t = c + α·pixels + β·pixels·lights by least squares.
+
+    α is the fixed per-pixel cost and β the cost of one light at one pixel, both in ns; ``alpha_in_lights`` =
+    α/β says how many lights' work the fixed part is worth.
+    """
     import numpy as np
 
     design = np.array([[1.0, p["pixels"], p["pixels"] * p["lights"]] for p in points])
@@ -354,6 +346,7 @@ def affine_fit(points: list[dict]) -> dict:
 
 def bench_scaling(settings: dict) -> dict:
     import numba
+
     from phonglab import shade
 
     repeats = settings["repeats"]
@@ -412,6 +405,7 @@ def _status_kb(field: str) -> int | None:
 def memory_child(width: int, height: int, count: int) -> dict:
     """Run in a fresh process: peak resident memory of one shade() at this size (see the module doc)."""
     import numpy as np
+
     from phonglab import shade
 
     lights, material, model = scene_objects(count)
@@ -486,7 +480,7 @@ def bench_end_to_end(settings: dict) -> dict:
     runs = []
     try:
         with tempfile.TemporaryDirectory(prefix="phonglab-render-") as folder:
-            for index in range(1 + settings["warm_runs"]):
+            for _ in range(1 + settings["warm_runs"]):
                 start = time.perf_counter()
                 done = subprocess.run(
                     [sys.executable, "-m", "phonglab", "render", "--width", str(width), "--height", str(height),
@@ -599,231 +593,6 @@ def bench_batch(settings: dict, jobs_file: Path | None) -> dict:
                     "included; 'default' threads are batch's own (cores // workers)"}
 
 
-# ---------------------------------------------------------------------------------------------------------------
-# Targets, table and plot
-
-
-def evaluate_targets(results: dict) -> list[dict]:
-    def target(key, value, passed, shown):
-        return {"name": key, "goal": TARGETS[key], "value": value, "shown": shown,
-                "pass": None if passed is None else bool(passed)}
-
-    rows = []
-    impls = results["peer"].get("implementations", {})
-    if "llvmpipe" in impls:
-        ratio = impls["phonglab_rgb"]["ratio_to_llvmpipe"]
-        rows.append(target("shading", ratio, ratio <= 0.5, f"{ratio:.2f}×"))
-    else:
-        rows.append(target("shading", None, None, "llvmpipe skipped"))
-    ratio = results["peer"].get("spectral_to_rgb")
-    rows.append(target("spectral", ratio, None if ratio is None else ratio <= 1.05,
-                       "spectral skipped" if ratio is None else f"{ratio:.3f}×"))
-    b = results["scaling"]["exponent"]
-    rows.append(target("exponent", b, 0.95 <= b <= 1.05, f"b = {b:.3f}"))
-    sizes = results["memory"]["sizes"]
-    ok = all(r["peak_mb"] <= r["allowed_mb"] for r in sizes)
-    per_pixel = max(r["bytes_per_pixel_above_baseline"] for r in sizes)
-    baseline = max(r["baseline_mb"] for r in sizes)
-    rows.append(target("memory", per_pixel, ok, f"baseline ≤ {baseline:.0f} MB, ≤ {per_pixel:.1f} B/px above it"))
-    batch = results["batch"]
-    if batch.get("skipped"):
-        rows.append(target("batch", None, None, "batch skipped"))
-    else:
-        speedup = batch["speedup_2_over_1"]
-        rows.append(target("batch", speedup, speedup >= 1.8, f"{speedup:.2f}×"))
-    return rows
-
-
-def _ms(seconds: float | None) -> str:
-    return "–" if seconds is None else f"{seconds * 1e3:,.1f}"
-
-
-def markdown(results: dict) -> str:
-    m = results["machine"]
-    lines = [f"# phonglab benchmark{' (smoke)' if results['smoke'] else ''}", "",
-             f"`{results['command']}` on {m['cpu']} ({m['cpus']} CPUs), {m['threads']} threads for numba and "
-             f"llvmpipe; Python {m['python']}, numpy {m['numpy']}, numba {m['numba']}"
-             + (f", {results['peer']['llvmpipe']['renderer']} / {results['peer']['llvmpipe']['version']}"
-                if "llvmpipe" in results["peer"] else "") + f". {results['finished']}.", ""]
-    peer = results["peer"]
-    lines += [f"## Shading, same G-buffer ({peer['width']}×{peer['height']}, {peer['lights']} point and spot "
-              "lights, slide model, float32)", "",
-              "| implementation | median ms | runs | M pixel·lights/s | × llvmpipe (medians) | × llvmpipe (same "
-              "round, median) | max abs diff vs phonglab RGB | max diff / peak |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    labels = {"llvmpipe": "Mesa llvmpipe, GLSL fragment shader", "phonglab_rgb": "phonglab `shade()` RGB",
-              "phonglab_spectral": "phonglab `shade()` spectral weights", "numpy": "naive numpy"}
-    for name, entry in peer["implementations"].items():
-        diff = entry.get("difference_to_phonglab_rgb")
-        ratio = entry.get("ratio_to_llvmpipe")
-        shown_ratio = "–" if ratio is None else f"{ratio:.2f}"
-        paired = entry.get("paired_ratio_to_llvmpipe")
-        shown_paired = "–" if paired is None else f"{paired:.2f}"
-        shown_diff = "(reference)" if diff is None else f"{diff['max_abs']:.2e}"
-        shown_rel = "" if diff is None else f"{diff['max_rel_to_peak']:.1e}"
-        lines.append(f"| {labels[name]} | {_ms(entry['median_s'])} | {len(entry['times_s'])} | "
-                     f"{entry['pixel_lights_per_s'] / 1e6:,.0f} | {shown_ratio} | {shown_paired} | {shown_diff} | "
-                     f"{shown_rel} |")
-    for note in peer["notes"]:
-        lines.append(f"\n- {note}")
-    lines.append("")
-    spectral = results["spectral"]
-    lines += ["## Spectral: factorised weights vs brute force per wavelength", ""]
-    if spectral.get("skipped"):
-        lines.append(f"Skipped: {spectral['skipped']}.")
-    else:
-        d = spectral["difference"]
-        lines += [f"{spectral['width']}×{spectral['height']}, {spectral['lights']} lights, {spectral['wavelengths']} "
-                  f"wavelengths ({SPECTRAL_GRID[0]:g}–{SPECTRAL_GRID[1]:g} nm at {SPECTRAL_GRID[2]:g} nm).", "",
-                  "| path | median ms | × factorised |", "|---|---:|---:|",
-                  f"| factorised (one weight triple per material·light·term) | {_ms(spectral['factorised_median_s'])} | 1 |",
-                  f"| brute force (kernel per wavelength, then integrated) | {_ms(spectral['brute_force_median_s'])} | "
-                  f"{spectral['brute_to_factorised']:.1f} |", "",
-                  f"Agreement: max abs diff {d['max_abs']:.2e} (peak {d['reference_peak']:.3f}, "
-                  f"{d['max_rel_to_peak']:.1e} of it). Weights built once in "
-                  f"{spectral['weights_first_build_s'] * 1e3:.0f} ms (RGB upsampling included)."]
-    if "spectral_to_rgb" in peer:
-        lines.append(f"Spectral frame / RGB frame (paired, {peer['width']}×{peer['height']}): "
-                     f"{peer['spectral_to_rgb']:.3f}.")
-    lines.append("")
-    scaling = results["scaling"]
-    series = scaling["exponent_by_series"]
-    affine = scaling["affine"]
-    lines += ["## Scaling of `shade()`", "",
-              f"Fit over the {scaling['threads']}-thread points: time ∝ (pixels·lights)^**{scaling['exponent']:.3f}**"
-              f"; exponent of each series alone: " + ", ".join(f"{k} {v:.3f}" for k, v in series.items()) + ".",
-              f"Affine fit t = c + α·pixels + β·pixels·lights ({scaling['threads']} threads): α = "
-              f"{affine['alpha_ns_per_pixel']:.1f} ns per pixel, β = {affine['beta_ns_per_pixel_light']:.2f} ns per "
-              f"pixel·light, c = {affine['constant_ms']:.1f} ms: the fixed per-pixel work is worth "
-              f"{affine['alpha_in_lights']:.1f} lights."]
-    if scaling.get("affine_1_thread"):
-        one = scaling["affine_1_thread"]
-        lines.append(f"At 1 thread: exponent {scaling['exponent_1_thread']:.3f}, α = {one['alpha_ns_per_pixel']:.1f} ns, "
-                     f"β = {one['beta_ns_per_pixel_light']:.2f} ns ({one['alpha_in_lights']:.1f} lights).")
-    lines += ["", "| series | threads | size | Mpx | lights | median ms | M pixel·lights/s |",
-              "|---|---:|---|---:|---:|---:|---:|"]
-    for p in scaling["points"]:
-        lines.append(f"| {p['series']} | {p['threads']} | {p['width']}×{p['height']} | {p['pixels'] / 1e6:.2f} | "
-                     f"{p['lights']} | {_ms(p['median_s'])} | {p['pixel_lights_per_s'] / 1e6:,.0f} |")
-    lines.append("")
-    memory = results["memory"]
-    lines += ["## Peak memory of one `shade()` (fresh process per size)", "",
-              "| size | Mpx | baseline MB | peak MB | bytes/px above baseline | of which shade() adds | allowed MB |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
-    for r in memory["sizes"]:
-        lines.append(f"| {r['width']}×{r['height']} | {r['pixels'] / 1e6:.2f} | {r['baseline_mb']:.0f} | "
-                     f"{r['peak_mb']:.0f} | {r['bytes_per_pixel_above_baseline']:.1f} | "
-                     f"{r['shade_bytes_per_pixel']:.1f} | {r['allowed_mb']:.0f} |")
-    lines += ["", f"Linear fit of peak against pixels: {memory['fitted_bytes_per_pixel']:.1f} B/px + "
-              f"{memory['fitted_intercept_mb']:.0f} MB. The G-buffer the process holds (P and N, float32) is "
-              "24 B/px of it.", ""]
-    e2e = results["end_to_end"]
-    lines += ["## End to end: `phonglab render` of the default scene (EXR + PNG)", "",
-              "| run | wall s | render + write s (as reported) |", "|---|---:|---:|",
-              f"| cold ({'fresh NUMBA_CACHE_DIR, compilation included' if e2e['fresh_cache'] else 'existing cache'}) "
-              f"| {e2e['cold_s']:.2f} | {e2e['cold_render_and_write_s'] or float('nan'):.2f} |",
-              f"| warm (median of {len(e2e['runs']) - 1}) | {e2e['warm_s']:.2f} | "
-              f"{e2e['warm_render_and_write_s'] or float('nan'):.2f} |", "",
-              f"`{e2e['command']}` ({e2e['width']}×{e2e['height']}, the scene's own supersampling).", ""]
-    batch = results["batch"]
-    lines += ["## Batch", ""]
-    if batch.get("skipped"):
-        lines.append(f"Skipped: {batch['skipped']}.")
-    else:
-        lines += [f"{batch['jobs']}; {batch['what']}.", "",
-                  "| workers | kernel threads each | jobs | run() s | jobs/s | Σ per-job scene+render+encode+write s |",
-                  "|---:|---:|---:|---:|---:|---:|"]
-        for r in batch["runs"].values():
-            work = sum(r["summed_job_timings_s"].values())
-            lines.append(f"| {r['workers']} | {r['threads_per_worker']} | {r['jobs']} | {r['run_s']:.2f} | "
-                         f"{r['jobs_per_s']:.2f} | {work:.2f} |")
-        single = batch.get("speedup_2_over_1_single_thread")
-        lines += ["", f"2 workers / 1 worker: {batch['speedup_2_over_1']:.2f}×"
-                  + ("" if single is None else f" (against 1 worker with 1 thread: {single:.2f}×)")
-                  + f". With 1 worker, {batch['start_up_s_1_worker']:.2f} s "
-                  "of run() is outside the jobs (worker start-up: imports, loading the compiled kernels); from the "
-                  "jobs' own timings alone, 2 workers would be "
-                  + ("–" if batch["steady_state_speedup_2_over_1"] is None
-                     else f"{batch['steady_state_speedup_2_over_1']:.2f}×") + " faster."]
-    lines += ["", "## Targets", "", "| target | measured | result |", "|---|---|---|"]
-    for t in results["targets"]:
-        verdict = "skipped" if t["pass"] is None else ("pass" if t["pass"] else "**miss**")
-        lines.append(f"| {t['goal']} | {t['shown']} | {verdict} |")
-    if results.get("plot"):
-        lines += ["", f"![scaling]({results['plot']})"]
-    else:
-        lines += ["", f"No plot: {results.get('plot_skipped')}."]
-    return "\n".join(lines) + "\n"
-
-
-def plot(results: dict, path: Path) -> str | None:
-    """The scaling series as a PNG; returns why not if matplotlib is missing."""
-    try:
-        import matplotlib
-
-        if not isinstance(matplotlib, types.ModuleType):  # colour-hdri puts a mock in its place when missing
-            raise ImportError("only a stand-in module is present")
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.ticker import NullFormatter
-    except ImportError:
-        return "matplotlib is not installed (pip install '.[bench]')"
-    import numpy as np
-
-    scaling = results["scaling"]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
-    for ax, series, key, label in ((axes[0], "resolution", "pixels", "pixels"), (axes[1], "lights", "lights", "lights")):
-        for suffix, marker in (("_1_thread", "s-"), ("", "o-")):
-            chosen = [p for p in scaling["points"] if p["series"] == series + suffix]
-            if not chosen:
-                continue
-            x = np.array([p[key] for p in chosen], float)
-            y = np.array([p["median_s"] for p in chosen], float) * 1e3
-            b, a = loglog_fit(x, y)
-            line, = ax.loglog(x, y, marker, ms=4, label=f"shade(), {chosen[0]['threads']} thread(s): ∝ {label}^{b:.3f}")
-            fit_x = np.geomspace(x.min(), x.max(), 50)
-            ax.loglog(fit_x, a * fit_x ** b, "--", color=line.get_color(), lw=0.8)
-        ax.loglog(fit_x, y[0] * fit_x / x[0], ":", color="black", lw=0.8, label="linear (from the first point)")
-        ax.set_xlabel(label)
-        ax.set_ylabel("median time, ms")
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_title(f"resolution ({scaling['resolution_series_lights']} lights)")
-    axes[1].set_title("lights ({}×{})".format(*scaling["lights_series_size"]))
-    impls = results["peer"].get("implementations", {})
-    peer_pixels = results["peer"]["width"] * results["peer"]["height"]
-    for name, marker, label in (("llvmpipe", "s", "llvmpipe GLSL"), ("numpy", "^", "naive numpy")):
-        if name in impls:
-            axes[0].loglog([peer_pixels], [impls[name]["median_s"] * 1e3], marker, label=label)
-    axes[0].legend(fontsize=8)
-    axes[1].legend(fontsize=8)
-    memory = results["memory"]["sizes"]
-    x = np.array([r["pixels"] for r in memory], float) / 1e6
-    axes[2].plot(x, [r["bytes_per_pixel_above_baseline"] for r in memory], "o-", label="peak above baseline")
-    axes[2].plot(x, [r["shade_bytes_per_pixel"] for r in memory], "o-", label="added by shade()")
-    axes[2].axhline(100, color="red", ls="--", lw=0.8, label="target 100 B/px")
-    axes[2].set_xscale("log")
-    axes[2].set_xlabel("Mpx")
-    axes[2].set_ylabel("bytes per pixel")
-    axes[2].set_title("peak resident memory (8 lights)")
-    axes[2].grid(True, which="both", alpha=0.3)
-    for ax in axes:
-        ax.xaxis.set_minor_formatter(NullFormatter())
-    axes[2].legend(fontsize=8)
-    fig.suptitle(f"phonglab shade(), {results['machine']['threads']} threads"
-                 + (" (smoke)" if results["smoke"] else ""))
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(handle)
-    try:
-        fig.savefig(temporary, dpi=110)
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    finally:
-        Path(temporary).unlink(missing_ok=True)
-        plt.close(fig)
-    return None
-
-
-# ---------------------------------------------------------------------------------------------------------------
-
 
 def machine(threads: int) -> dict:
     import numba
@@ -840,12 +609,14 @@ def machine(threads: int) -> dict:
         pass
     return {"cpu": cpu, "cpus": os.cpu_count(), "threads": threads, "numba_threads": numba.config.NUMBA_NUM_THREADS,
             "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
-            "platform": platform.platform(), "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
+            "platform": platform.platform(),
+            "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("bench-results"), help="output folder (default bench-results/)")
+    parser.add_argument("--out", type=Path, default=Path("bench-results"),
+                        help="output folder (default bench-results/)")
     parser.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (for CI)")
     parser.add_argument("--threads", type=int, default=2,
                         help="threads for numba and llvmpipe (NUMBA_NUM_THREADS, LP_NUM_THREADS; default 2)")

@@ -19,11 +19,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_shade import make_gbuffer, make_lights  # noqa: E402
-
-from phonglab import LightModel, Material, shade  # noqa: E402
-from phonglab.shading.weights import ShadingWeights, pack_lights  # noqa: E402
-from phonglab.spectra.colorimetry import (  # noqa: E402
+import phonglab.spectra.upsampling as upsampling
+import phonglab.spectra.weights as spectral_terms
+from bench_shade import make_gbuffer, make_lights
+from phonglab import LightModel, Material, shade
+from phonglab.shading.weights import ShadingWeights
+from phonglab.spectra import (
     Colorimetry,
     SpectralGrid,
     SpectralLight,
@@ -33,7 +34,6 @@ from phonglab.spectra.colorimetry import (  # noqa: E402
     reflectance,
     spectral_inputs,
 )
-import phonglab.spectra.colorimetry as spectra  # noqa: E402
 
 ILLUMINANTS = ("D65", "A", "FL2", "LED-B1", "D50", "FL11", "LED-RGB1", "HP1")
 
@@ -43,7 +43,8 @@ def spectral_scene(lights, grid):
     scene = []
     for i, light in enumerate(lights):
         level = float(np.mean(light.diffuse))
-        source = illuminant(ILLUMINANTS[i % len(ILLUMINANTS)], grid, level) if i % 3 else blackbody(2700 + 500 * i, grid, level)
+        source = (illuminant(ILLUMINANTS[i % len(ILLUMINANTS)], grid, level) if i % 3
+                  else blackbody(2700 + 500 * i, grid, level))
         scene.append(SpectralLight(light, diffuse=source, specular=source))
     return scene
 
@@ -60,9 +61,10 @@ def timed(function, repeats):
 def brute_force(points, normals, lights, material, model, colorimetry):
     """shade() per wavelength with scalar weights, then integrated (the tests' reference)."""
     inputs = spectral_inputs(lights, material, colorimetry=colorimetry)
-    r = {t: spectra._term_values(getattr(material, t), colorimetry, "reflectance", t) for t in ("ambient", "diffuse", "specular")}
-    e = spectra._term_values(material.emission, colorimetry, "light", "emission")
-    i = {t: np.array([spectra._term_values(getattr(sl, t), colorimetry, "light", t) for sl in lights])
+    terms = ("ambient", "diffuse", "specular")
+    r = {t: spectral_terms._term_values(getattr(material, t), colorimetry, "reflectance", t) for t in terms}
+    e = spectral_terms._term_values(material.emission, colorimetry, "light", "emission")
+    i = {t: np.array([spectral_terms._term_values(getattr(sl, t), colorimetry, "light", t) for sl in lights])
          for t in ("ambient", "diffuse", "specular")}
     radiance = np.zeros(points.shape[:-1] + (len(colorimetry.grid),), dtype=np.float32)
     plain = [Material(shininess=material.shininess)]
@@ -111,13 +113,14 @@ def main() -> None:
         spectral_times.append(timed(spectral_frame, 1))
     rgb, spectral = statistics.median(rgb_times), statistics.median(spectral_times)
     weights_time = timed(lambda: spectral_inputs(scene, material, colorimetry=colorimetry, model=model), args.repeats)
-    print(f"{args.width}x{args.height} float32, {args.lights} lights, {len(grid)} wavelengths, median of {args.repeats}:")
+    print(f"{args.width}x{args.height} float32, {args.lights} lights, {len(grid)} wavelengths, "
+          f"median of {args.repeats}:")
     print(f"  RGB weights      {rgb * 1e3:8.1f} ms")
     print(f"  spectral weights {spectral * 1e3:8.1f} ms  (weights built in {weights_time * 1e3:.2f} ms)")
     print(f"  spectral / RGB   {spectral / rgb:8.3f}  (target <= 1.05)")
 
     # Jakob 2019 upsampling of the RGB scene: cold (solves) and warm (cached)
-    spectra._UPSAMPLED.clear()
+    upsampling._UPSAMPLED.clear()
     start = time.perf_counter()
     spectral_inputs(lights, rgb_material, colorimetry=colorimetry, model=model)
     cold = time.perf_counter() - start
@@ -141,7 +144,8 @@ def main() -> None:
     factorised_small()
     fast = timed(factorised_small, args.repeats)
     reference = brute_force(small_points, small_normals, brute_scene, brute_material, model, brute_colorimetry)
-    slow = timed(lambda: brute_force(small_points, small_normals, brute_scene, brute_material, model, brute_colorimetry), 3)
+    slow = timed(lambda: brute_force(small_points, small_normals, brute_scene, brute_material, model,
+                                     brute_colorimetry), 3)
     error = np.abs(factorised_small() - reference).max() / np.abs(reference).max()
     print(f"{side}x{side} float32, {len(brute_grid)} wavelengths: factorised {fast * 1e3:.1f} ms, brute force "
           f"{slow * 1e3:.0f} ms, brute / factorised {slow / fast:.0f}x (max relative difference {error:.1e})")

@@ -11,7 +11,6 @@ import argparse
 import statistics
 import time
 
-import numpy as np
 import trimesh
 
 from phonglab.geometry.camera import PerspectiveCamera, generate_rays

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from phonglab.reports.contact import PAD, Panel, contact_sheet
 from phonglab.io.png import read_png, write_png
+from phonglab.reports.contact import PAD, Panel, contact_sheet
 
 
 def latest_records(outdir: Path) -> list[dict]:

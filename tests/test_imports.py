@@ -36,7 +36,8 @@ def test_imports_load_no_heavy_module(code):
 
 @pytest.mark.parametrize(("code", "loaded"), [
     ("import numpy as np, phonglab\n"
-     "phonglab.shade(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), [phonglab.PointLight(position=(0, 0, 1))], phonglab.Material())",
+     "phonglab.shade(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), [phonglab.PointLight(position=(0, 0, 1))],\n"
+     "               phonglab.Material())",
      {"numba"}),
     ("from phonglab.spectra import illuminant\nilluminant('D65')", {"colour"}),
     ("import numpy as np\nfrom phonglab.geometry import Box, trace\n"

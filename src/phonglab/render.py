@@ -18,8 +18,8 @@ import numpy as np
 
 from .geometry.camera import generate_rays
 from .geometry.trace import GBuffer, Tracer
-from .scene.load import Scene
 from .model.lights import AmbientLight
+from .scene.load import Scene
 from .shading import AOV_NAMES, ShadingWeights, shade
 from .spectra import spectral_weights
 
@@ -64,7 +64,8 @@ class _MaterialPairs:
     """The (front, back) material pairs the scene's objects use, for shade()'s material tables.
 
     ``front`` and ``back`` are equally long lists of `Material`; ``of_object`` (n_objects,) int32 maps each
-    object to its pair (an object without a back material uses its front one on both sides)."""
+    object to its pair (an object without a back material uses its front one on both sides).
+    """
 
     front: list
     back: list
@@ -72,7 +73,7 @@ class _MaterialPairs:
     weights: ShadingWeights | None
 
     @classmethod
-    def of(cls, scene: Scene) -> "_MaterialPairs":
+    def of(cls, scene: Scene) -> _MaterialPairs:
         """The pairs of ``scene``, with the spectral weights of each (pair, light, term) in spectral mode."""
         materials = [m for _, m in scene.materials]
         keys = [(o.material_id, o.back_material_id if o.back_material_id >= 0 else o.material_id)
@@ -97,8 +98,10 @@ def _spectral_weights(scene: Scene, pairs: list[tuple[int, int]]) -> ShadingWeig
 
 
 def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_terms: bool):
-    """The model's radiance for the hit samples (clamped if the model clamps), and with ``with_terms`` the
-    unclamped per-term buffers; (None, None) where nothing is hit."""
+    """Return the model's radiance for the hit samples, and with ``with_terms`` the per-term buffers.
+
+    The radiance is clamped if the model clamps, the terms never; (None, None) where nothing is hit.
+    """
     hit = gbuffer.mask
     if not hit.any():
         return None, None

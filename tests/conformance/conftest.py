@@ -1,28 +1,23 @@
 """Fixtures for the Mesa conformance tests.
 
-``PYOPENGL_PLATFORM`` has to name OSMesa before PyOpenGL is first imported, so it is set here, at
-collection time.  The helper modules of this folder (``mesa.py``, ``gl21.py``) are made importable by
-putting the folder first on ``sys.path``.
+The OSMesa context and the GL 2.1 transcription live in ``tests/helpers`` (``osmesa.py``, ``mesa.py``,
+``gl21.py``), shared with the benchmark scripts. ``helpers.osmesa`` sets ``PYOPENGL_PLATFORM`` to OSMesa when
+it is imported, which has to happen before PyOpenGL is first imported: here, at collection time.
 """
 
 from __future__ import annotations
 
 import os
-import sys
-from pathlib import Path
 
-os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import pytest
 
-import pytest  # noqa: E402
-
-import mesa  # noqa: E402
+from helpers import mesa
 
 REQUIRE_MESA = os.environ.get("PHONGLAB_REQUIRE_MESA") == "1"
 
 
 @pytest.fixture(scope="session")
-def gl() -> "mesa.MesaContext":
+def gl() -> mesa.MesaContext:
     """The shared OSMesa float context; skips (or, with PHONGLAB_REQUIRE_MESA=1, fails) without one."""
     try:
         return mesa.context()

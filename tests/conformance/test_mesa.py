@@ -1,7 +1,7 @@
 """phonglab's ``LightModel.opengl()`` against Mesa's fixed-function lighting (OSMesa, float framebuffer).
 
-Three opinions take part: phonglab, Mesa (``mesa.py``, the peer under test here) and a float64
-transcription of the OpenGL 2.1 equations (``gl21.py``), which checks the harness and shows where
+Three opinions take part: phonglab, Mesa (``helpers/mesa.py``, the peer under test here) and a float64
+transcription of the OpenGL 2.1 equations (``helpers/gl21.py``), which checks the harness and shows where
 Mesa departs from the specification.
 
 For each of the 16 combinations of local viewer × two-sided × separate specular × clamp, 5,200
@@ -32,8 +32,7 @@ import os
 import numpy as np
 import pytest
 
-import gl21
-import mesa
+from helpers import gl21, mesa
 
 pytestmark = pytest.mark.mesa
 
@@ -196,7 +195,7 @@ def near_discontinuity(group, local_viewer):
     return near
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def scene(index: int):
     """The random scene of combination ``index``, lit by Mesa: (combo, groups, Mesa colours)."""
     combo = COMBOS[index]
@@ -229,7 +228,7 @@ def describe(group, combo, j, mine, theirs, names=("phonglab", "Mesa")):
 def compare_scene(index, other, names):
     combo, groups, lit = scene(index)
     worst, worst_where, compared, skipped = 0.0, None, 0, 0
-    for group, mesa_rgb in zip(groups, lit):
+    for group, mesa_rgb in zip(groups, lit, strict=True):
         mine = other(group, combo)
         near = near_discontinuity(group, combo["local_viewer"])
         err = relative_error(mine, mesa_rgb).max(axis=-1)
@@ -353,7 +352,7 @@ def test_scenes_exercise_every_feature():
     total = over_one = clamped = unlit = specular = in_cone = out_of_cone = spot_samples = 0
     for index in (0, 1, 8, 9):  # unclamped and clamped, infinite and local viewer
         combo, groups, lit = scene(index)
-        for group, rgb in zip(groups, lit):
+        for group, rgb in zip(groups, lit, strict=True):
             counts.add(len(group["lights"]))
             total += len(rgb)
             if combo["clamp"]:

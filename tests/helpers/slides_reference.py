@@ -37,14 +37,14 @@ def intensity_factor(light, p):
     """The factor by which the light's L is scaled on its way to p, and d (unit, from p to the light)."""
     if light["type"] == "directional":
         return 1.0, unit(scale(light["direction"], -1.0))
-    l = light["position"]
-    distance = length(sub(p, l))
+    position = light["position"]
+    distance = length(sub(p, position))
     k_c, k_l, k_q = light["attenuation"]
     factor = 1.0 / (k_c + k_l * distance + k_q * distance * distance)
-    d = unit(sub(l, p))
+    d = unit(sub(position, p))
     if light["type"] == "spot" and light["cutoff"] != 180.0:
         s = unit(light["direction"])
-        cosine = dot(s, unit(sub(p, l)))
+        cosine = dot(s, unit(sub(p, position)))
         if cosine < math.cos(math.radians(light["cutoff"])):
             return 0.0, d
         factor *= cosine ** light["exponent"]

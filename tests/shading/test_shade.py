@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from helpers.slides_reference import shade_sample
 
+from helpers.slides_reference import shade_sample
 from phonglab import (
     AmbientLight,
     DirectionalLight,
@@ -72,7 +72,7 @@ class TestAgainstSlideTranscription:
     @pytest.mark.parametrize("kind", ["ambient", "directional", "point", "spot", "mixed"])
     def test_random_samples(self, kind):
         rng = np.random.default_rng([RNG_SEED, hash(kind) % 1000])
-        for scene in range(4):
+        for _ in range(4):
             kinds = ["ambient", "directional", "point", "spot"] if kind == "mixed" else [kind]
             lights = [random_light(rng, kinds[i % len(kinds)]) for i in range(int(rng.integers(1, 9)))]
             material = random_material(rng)
@@ -83,7 +83,7 @@ class TestAgainstSlideTranscription:
             result = shade(points, normals, [to_package(light) for light in lights], Material(**material),
                            model, eye=eye)
             expected = np.array([shade_sample(list(p), list(n), eye, lights, material, global_ambient)
-                                 for p, n in zip(points, normals)])
+                                 for p, n in zip(points, normals, strict=True)])
             np.testing.assert_allclose(result, expected, rtol=1e-6, atol=1e-12)
 
     def test_sixty_four_lights(self):
@@ -94,7 +94,7 @@ class TestAgainstSlideTranscription:
         points, normals = random_samples(rng, 1000)
         result = shade(points, normals, [to_package(light) for light in lights], Material(**material))
         expected = np.array([shade_sample(list(p), list(n), [0, 0, 0], lights, material)
-                             for p, n in zip(points, normals)])
+                             for p, n in zip(points, normals, strict=True)])
         np.testing.assert_allclose(result, expected, rtol=1e-6, atol=1e-12)
 
     def test_float32_samples_follow_float64(self):

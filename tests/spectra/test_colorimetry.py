@@ -98,7 +98,8 @@ class TestColorimetry:
             Colorimetry(upsampling="Mallett 2019").reflectance_from_RGB((1.5, 0.5, 0.5))
 
     def test_unknown_method(self):
-        with pytest.raises(InputError, match=r"^upsampling: unknown upsampling method \(did you mean 'Jakob 2019'\?\)") as info:
+        expected = r"^upsampling: unknown upsampling method \(did you mean 'Jakob 2019'\?\)"
+        with pytest.raises(InputError, match=expected) as info:
             Colorimetry(upsampling="Jakob 2020")
         assert (info.value.key, info.value.value) == ("upsampling", "Jakob 2020")
 

@@ -93,7 +93,8 @@ class TestSources:
         sd = colour.SDS_COLOURCHECKERS["BabelColor Average"]["dark skin"]
         np.testing.assert_allclose(dark_skin.values[np.searchsorted(GRID.wavelengths, 500)], sd[500])
         assert dark_skin.values[0] == pytest.approx(sd[380])  # constant extrapolation below 380 nm
-        assert reflectance("BabelColor Average/dark skin", intensity=0.5).values[20] == pytest.approx(0.5 * dark_skin.values[20])
+        half = reflectance("BabelColor Average/dark skin", intensity=0.5)
+        assert half.values[20] == pytest.approx(0.5 * dark_skin.values[20])
 
     @pytest.mark.parametrize(
         ("function", "name", "close"),
@@ -102,7 +103,8 @@ class TestSources:
          (reflectance, "dark skin", "'BabelColor Average/dark skin'")],
     )
     def test_unknown_names_suggest_close_matches(self, function, name, close):
-        with pytest.raises(InputError, match=rf"^{function.__name__}: unknown {function.__name__} \(did you mean ") as info:
+        what = function.__name__
+        with pytest.raises(InputError, match=rf"^{what}: unknown {what} \(did you mean ") as info:
             function(name)
         assert (info.value.key, info.value.value) == (function.__name__, name)
         assert close in info.value.reason

@@ -94,7 +94,8 @@ def smooth_spectrum(rng, grid, scale=1.0, name="random"):
     wavelengths = grid.wavelengths
     values = np.zeros(len(grid))
     for _ in range(3):
-        values += rng.uniform(0.1, 1) * np.exp(-0.5 * ((wavelengths - rng.uniform(380, 760)) / rng.uniform(15, 80)) ** 2)
+        centre, width = rng.uniform(380, 760), rng.uniform(15, 80)
+        values += rng.uniform(0.1, 1) * np.exp(-0.5 * ((wavelengths - centre) / width) ** 2)
     return Spectrum(wavelengths, scale * values / values.max(), name)
 
 
@@ -110,7 +111,8 @@ def random_scene(seed):
                                 exponent=4, attenuation=(1, 0.05, 0.01)), diffuse=s(3), specular=s(2)),
         SpectralLight(PointLight((1, 1, 2)), diffuse=(0.9, 0.6, 0.3), specular=(1, 1, 1)),  # upsampled RGB
     ]
-    materials = [SpectralMaterial(ambient=s(), diffuse=s(), specular=s(), emission=s(0.05), shininess=rng.uniform(1, 60))
+    materials = [SpectralMaterial(ambient=s(), diffuse=s(), specular=s(), emission=s(0.05),
+                                  shininess=rng.uniform(1, 60))
                  for _ in range(3)]
     materials.append(SpectralMaterial(ambient=(0.2, 0.1, 0.3), diffuse=(0.7, 0.4, 0.2), specular=(0.5, 0.5, 0.5),
                                       shininess=20))
@@ -140,9 +142,10 @@ def brute_force(lights, materials, back, global_ambient, points, normals, ids, m
     shaded_spectral = [sl for sl in lights if not isinstance(sl.light, AmbientLight)]
     ambient_total = global_ambient.values + sum(
         term_values(sl.ambient, "light") for sl in lights if isinstance(sl.light, AmbientLight))
-    r = {t: np.array([term_values(getattr(m, t), "reflectance") for m in table]) for t in ("ambient", "diffuse", "specular")}
+    terms = ("ambient", "diffuse", "specular")
+    r = {t: np.array([term_values(getattr(m, t), "reflectance") for m in table]) for t in terms}
     e = np.array([term_values(m.emission, "light") for m in table])
-    i = {t: np.array([term_values(getattr(sl, t), "light") for sl in shaded_spectral]) for t in ("ambient", "diffuse", "specular")}
+    i = {t: np.array([term_values(getattr(sl, t), "light") for sl in shaded_spectral]) for t in terms}
     plain = [Material(shininess=m.shininess) for m in materials]
     plain_back = [Material(shininess=m.shininess) for m in back]
     radiance = np.zeros((len(points), len(GRID)))
@@ -173,7 +176,8 @@ class TestFactorisedEqualsBruteForce:
     def test_random_scenes(self, seed, model):
         lights, materials, back, points, normals, ids, global_ambient = random_scene(seed)
         inputs = spectral_inputs(lights, materials, back, global_ambient=global_ambient, colorimetry=COLORIMETRY)
-        factorised, aov = shade(points, normals, inputs.lights, inputs.material, model, back_material=inputs.back_material,
+        factorised, aov = shade(points, normals, inputs.lights, inputs.material, model,
+                                back_material=inputs.back_material,
                                 weights=inputs.weights, material_ids=ids, eye=(0.3, -0.2, 5.0), aovs=True)
         expected = brute_force(lights, materials, back, global_ambient, points, normals, ids, model)
         assert np.abs(expected).max() > 0.1

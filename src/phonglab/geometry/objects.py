@@ -463,4 +463,5 @@ def triangles(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
 
 
 def is_triangle_object(obj) -> bool:
+    """Whether ``obj`` is traced as triangles: a mesh, a box or a rectangular plane."""
     return isinstance(obj, (Mesh, Box)) or (isinstance(obj, Plane) and obj.size is not None)

@@ -42,8 +42,9 @@ def _white_illuminant(space: WorkingSpace, grid: SpectralGrid) -> Spectrum:
 
 @dataclass(frozen=True, eq=False)
 class Colorimetry:
-    """Everything that turns spectra into working-space triples: grid, observer, working space, white,
-    chromatic adaptation and the RGB upsampling method.
+    """Everything that turns spectra into working-space triples.
+
+    That is the grid, observer, working space, white, chromatic adaptation and RGB upsampling method.
 
     Parameters
     ----------
@@ -123,8 +124,9 @@ class Colorimetry:
         return Spectrum(self.grid.wavelengths, values, label)
 
     def light_from_RGB(self, rgb, name: str | None = None) -> Spectrum:
-        """Upsample a light colour: s · shape(c / s) · W with s = 2·max(c) (pbrt-v4's RGBIlluminantSpectrum),
-        W the unit-luminance white; RGB (1, 1, 1) gives W, and on a white reflector the colour is ``rgb``.
+        """Upsample a light colour: s · shape(c / s) · W with s = 2·max(c) (pbrt-v4's RGBIlluminantSpectrum).
+
+        W is the unit-luminance white; RGB (1, 1, 1) gives W, and on a white reflector the colour is ``rgb``.
 
         Raises
         ------

@@ -1,5 +1,7 @@
-"""Spectra and where they come from: the wavelength grid, sampled spectra, named illuminants and
-reflectances, blackbodies, CSV files and inline samples.
+"""Spectra and where they come from.
+
+The wavelength grid, sampled spectra, named illuminants and reflectances, blackbodies, CSV files and inline
+samples.
 
 Normalisation
 -------------
@@ -35,7 +37,7 @@ from .._validate import as_nonnegative, as_scalar
 from ..errors import InputError
 from ._colour import colour_science
 
-__all__ = [
+__all__ = [  # noqa: F822  (ILLUMINANT_NAMES, REFLECTANCE_NAMES: module attributes loaded on access)
     "DEFAULT_GRID",
     "DEFAULT_OBSERVER",
     "ILLUMINANT_NAMES",
@@ -150,7 +152,7 @@ class SpectralGrid:
         cmfs = self.cmfs
         return np.asarray(values, dtype=np.float64) @ cmfs[:, 1] / cmfs[:, 1].sum()
 
-    def sample(self, spectrum: "Spectrum") -> "Spectrum":
+    def sample(self, spectrum: Spectrum) -> Spectrum:
         """``spectrum`` if it is sampled on this grid; otherwise a ValueError naming it."""
         if not isinstance(spectrum, Spectrum):
             raise TypeError(f"expected a Spectrum, got {spectrum!r}")
@@ -205,8 +207,8 @@ class Spectrum:
         object.__setattr__(self, "wavelengths", wavelengths)
         object.__setattr__(self, "values", values)
 
-    def scaled(self, factor: float, name: str | None = None) -> "Spectrum":
-        """This spectrum times ``factor``."""
+    def scaled(self, factor: float, name: str | None = None) -> Spectrum:
+        """Return this spectrum times ``factor``."""
         return Spectrum(self.wavelengths, self.values * as_scalar(factor, f"{self.name}: factor"),
                         self.name if name is None else name)
 
@@ -215,8 +217,10 @@ class Spectrum:
 
 
 def _from_colour(sd, grid: SpectralGrid, intensity: float, normalise: bool, name: str) -> Spectrum:
-    """A colour-science spectral distribution aligned to the grid (colour's interpolation and constant
-    extrapolation), at unit luminance if ``normalise``, times ``intensity``."""
+    """Return a colour-science spectral distribution aligned to the grid, at unit luminance if ``normalise``.
+
+    The alignment is colour-science's interpolation and constant extrapolation; ``intensity`` scales last.
+    """
     values = np.array(sd.copy().align(grid.shape).values, dtype=np.float64)
     return _finish(values, grid, intensity, normalise, name)
 
@@ -233,7 +237,9 @@ def _finish(values: np.ndarray, grid: SpectralGrid, intensity: float, normalise:
 
 
 
-def illuminant(name: str, grid: SpectralGrid = DEFAULT_GRID, intensity: float = 1.0, normalise: bool = True) -> Spectrum:
+def illuminant(
+    name: str, grid: SpectralGrid = DEFAULT_GRID, intensity: float = 1.0, normalise: bool = True
+) -> Spectrum:
     """A named illuminant from colour-science's ``SDS_ILLUMINANTS``.
 
     Parameters
@@ -302,8 +308,9 @@ def __getattr__(name: str) -> Any:
 
 
 def reflectance(name: str, grid: SpectralGrid = DEFAULT_GRID, intensity: float = 1.0) -> Spectrum:
-    """A named reflectance, ``"<chart>/<patch>"`` from colour-science's ColorChecker data, times
-    ``intensity``.
+    """Return a named reflectance, ``"<chart>/<patch>"`` from colour-science's ColorChecker data.
+
+    It is scaled by ``intensity``.
 
     Raises
     ------
@@ -322,8 +329,10 @@ def reflectance(name: str, grid: SpectralGrid = DEFAULT_GRID, intensity: float =
 
 
 def constant(value: float, grid: SpectralGrid = DEFAULT_GRID, name: str | None = None) -> Spectrum:
-    """The constant spectrum ``value`` (a grey reflectance, or the equal-energy illuminant E at luminance
-    ``value``)."""
+    """Return the constant spectrum ``value``.
+
+    That is a grey reflectance, or the equal-energy illuminant E at luminance ``value``.
+    """
     number = as_scalar(value, "constant: value")
     return Spectrum(grid.wavelengths, np.full(len(grid), number), name or f"constant {number:g}")
 

@@ -35,8 +35,10 @@ def _sigmoid(coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
 def _polish_Jakob2019(
     coefficients: np.ndarray, target: np.ndarray, weights: np.ndarray, x: np.ndarray
 ) -> tuple[np.ndarray, float]:
-    """Newton steps on the dimensionless coefficients so that ``weights.T @ R`` meets ``target`` (3,) to
-    rounding; returns (coefficients, residual)."""
+    """Polish the dimensionless coefficients with Newton steps until ``weights.T @ R`` meets ``target`` (3,).
+
+    Returns (coefficients, residual); the residual is at rounding level where a solution exists.
+    """
     c = np.array(coefficients, dtype=np.float64)
     best, best_residual = c.copy(), np.inf
     for _ in range(30):

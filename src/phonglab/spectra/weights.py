@@ -51,7 +51,7 @@ class SpectralMaterial:
         object.__setattr__(self, "shininess", as_nonnegative(self.shininess, "shininess"))
 
     @classmethod
-    def from_material(cls, material: Material, **spectra: object) -> "SpectralMaterial":
+    def from_material(cls, material: Material, **spectra: object) -> SpectralMaterial:
         """``material``'s terms, with the ones named in ``spectra`` replaced."""
         terms = {name: getattr(material, name) for name in ("ambient", "diffuse", "specular", "emission", "shininess")}
         terms.update(spectra)
@@ -274,8 +274,11 @@ def spectral_inputs(
 
 
 def rgb_of(term: object, colorimetry: Colorimetry, role: str) -> tuple[float, float, float]:
-    """The working-space colour of a term: an RGB triple as is; a spectrum integrated on the grid (a
-    ``"reflectance"`` under the scene white, a ``"light"`` on a white reflector)."""
+    """Return the working-space colour of a term.
+
+    An RGB triple is returned as is; a spectrum is integrated on the grid (a ``"reflectance"`` under the
+    scene white, a ``"light"`` on a white reflector).
+    """
     if not isinstance(term, Spectrum):
         return term  # type: ignore[return-value]
     values = colorimetry.grid.sample(term).values
@@ -298,4 +301,5 @@ def _rgb_light(spectral: SpectralLight, colorimetry: Colorimetry):
     light = spectral.light
     if isinstance(light, AmbientLight):
         return light.replace(colour=rgb_of(spectral.ambient, colorimetry, "light"))
-    return light.replace(**{t: rgb_of(getattr(spectral, t), colorimetry, "light") for t in ("ambient", "diffuse", "specular")})
+    terms = ("ambient", "diffuse", "specular")
+    return light.replace(**{t: rgb_of(getattr(spectral, t), colorimetry, "light") for t in terms})

@@ -2,7 +2,7 @@
 
 It is written from the specification's equations, term by term, and is used to check the Mesa
 harness itself and to show where Mesa departs from the specification.  It takes the same
-light and material dicts as ``mesa.py``.
+light and material dicts as ``helpers/mesa.py``.
 
 Equation (2.1) for the primary colour, with ``srm`` the material's specular exponent::
 
@@ -26,11 +26,12 @@ colour sum (section 3.10) adds them and the fragment clamp clamps the sum.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from mesa import light_parameters, material_parameters
+from helpers.mesa import light_parameters, material_parameters
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -29,13 +29,14 @@ the alpha read back tells which side's colour GL chose for each sample.
 from __future__ import annotations
 
 import atexit
-import os
-from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+from helpers.osmesa import MesaUnavailable, OSMesaContext
+
+__all__ = ["MesaContext", "MesaUnavailable", "context", "light_parameters", "material_parameters", "mesa_shade"]
 
 FRONT_ALPHA = 0.25
 BACK_ALPHA = 0.75
@@ -70,10 +71,6 @@ LIGHT_KEYS = frozenset(LIGHT_DEFAULTS)
 MATERIAL_KEYS = frozenset(MATERIAL_DEFAULTS)
 
 
-class MesaUnavailable(RuntimeError):
-    """OSMesa (or PyOpenGL's binding to it) cannot be loaded or cannot make a float context."""
-
-
 def light_parameters(light: Mapping[str, Any], index: int) -> dict[str, Any]:
     """Complete a light dict with the GL defaults of ``GL_LIGHT<index>``."""
     unknown = set(light) - LIGHT_KEYS
@@ -101,76 +98,8 @@ def _rgba(colour: Sequence[float], alpha: float = 1.0) -> tuple[float, float, fl
     raise ValueError(f"a colour has 3 or 4 components, not {len(c)}: {colour!r}")
 
 
-@dataclass(frozen=True)
-class FramebufferInfo:
-    renderer: str
-    version: str
-    red_bits: int
-    component_type: int  # GL_FLOAT, GL_UNSIGNED_NORMALIZED, ...
-    max_lights: int
-
-
-class MesaContext:
-    """One OSMesa context with an RGBA float colour buffer of ``width`` x ``height`` pixels."""
-
-    def __init__(self, width: int = 128, height: int = 128) -> None:
-        try:
-            from OpenGL import GL, arrays, osmesa
-        except Exception as exc:  # ImportError, or PyOpenGL failing to load libOSMesa
-            raise MesaUnavailable(f"PyOpenGL's OSMesa platform cannot be loaded: {exc!r}") from exc
-        if os.environ.get("PYOPENGL_PLATFORM") != "osmesa":
-            raise MesaUnavailable(
-                f"PYOPENGL_PLATFORM is {os.environ.get('PYOPENGL_PLATFORM')!r}, not 'osmesa', "
-                "so PyOpenGL is not bound to OSMesa"
-            )
-        self.GL = GL
-        self._osmesa = osmesa
-        self.width = int(width)
-        self.height = int(height)
-        try:
-            ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
-        except Exception as exc:
-            raise MesaUnavailable(f"OSMesaCreateContextExt failed: {exc!r}") from exc
-        if not ctx:
-            raise MesaUnavailable("OSMesaCreateContextExt returned no context")
-        self._ctx = ctx
-        self._buffer = arrays.GLfloatArray.zeros((self.height, self.width, 4))
-        if not osmesa.OSMesaMakeCurrent(ctx, self._buffer, GL.GL_FLOAT, self.width, self.height):
-            osmesa.OSMesaDestroyContext(ctx)
-            raise MesaUnavailable("OSMesaMakeCurrent with a GL_FLOAT buffer failed")
-        renderer = GL.glGetString(GL.GL_RENDERER)
-        version = GL.glGetString(GL.GL_VERSION)
-        if not renderer:
-            raise MesaUnavailable("glGetString(GL_RENDERER) returned nothing")
-        component_type = int(
-            GL.glGetFramebufferAttachmentParameteriv(
-                GL.GL_FRAMEBUFFER, GL.GL_FRONT_LEFT, GL.GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE
-            )
-        )
-        self.info = FramebufferInfo(
-            renderer=renderer.decode(),
-            version=version.decode(),
-            red_bits=int(GL.glGetIntegerv(GL.GL_RED_BITS)),
-            component_type=component_type,
-            max_lights=int(GL.glGetIntegerv(GL.GL_MAX_LIGHTS)),
-        )
-        self._check("context creation")
-
-    # -- plumbing ---------------------------------------------------------------------------------
-    def make_current(self) -> None:
-        GL = self.GL
-        if not self._osmesa.OSMesaMakeCurrent(self._ctx, self._buffer, GL.GL_FLOAT, self.width, self.height):
-            raise MesaUnavailable("OSMesaMakeCurrent failed")
-
-    def close(self) -> None:
-        if self._ctx is not None:
-            self._osmesa.OSMesaDestroyContext(self._ctx)
-            self._ctx = None
-
-    def _check(self, where: str) -> None:
-        err = self.GL.glGetError()
-        if err != self.GL.GL_NO_ERROR:
-            raise RuntimeError(f"GL error 0x{int(err):04x} after {where}")
+class MesaContext(OSMesaContext):
+    """The shared OSMesa float context (`helpers.osmesa`) with the fixed-function lighting harness."""
 
     def set_clamp(self, clamp: bool) -> None:
         """Set the vertex, fragment and read colour clamps all on or all off."""
@@ -179,18 +108,6 @@ class MesaContext:
         GL.glClampColor(GL.GL_CLAMP_VERTEX_COLOR, value)
         GL.glClampColor(GL.GL_CLAMP_FRAGMENT_COLOR, value)
         GL.glClampColor(GL.GL_CLAMP_READ_COLOR, value)
-
-    def read(self) -> np.ndarray:
-        """The whole colour buffer, (height, width, 4) float32, row 0 at the bottom."""
-        GL = self.GL
-        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
-        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGBA, GL.GL_FLOAT)
-        return np.asarray(data, dtype=np.float32).reshape(self.height, self.width, 4).copy()
-
-    def clear(self, rgba: Sequence[float]) -> None:
-        GL = self.GL
-        GL.glClearColor(*[float(v) for v in rgba])
-        GL.glClear(GL.GL_COLOR_BUFFER_BIT)
 
     def _fixed_state(self) -> None:
         GL = self.GL
@@ -267,7 +184,7 @@ class MesaContext:
             GL.glLightf(gl_light, GL.GL_CONSTANT_ATTENUATION, float(p["constant_attenuation"]))
             GL.glLightf(gl_light, GL.GL_LINEAR_ATTENUATION, float(p["linear_attenuation"]))
             GL.glLightf(gl_light, GL.GL_QUADRATIC_ATTENUATION, float(p["quadratic_attenuation"]))
-        self._check("setting the lighting state")
+        self.check("setting the lighting state")
 
     # -- drawing ----------------------------------------------------------------------------------
     def draw_samples(
@@ -329,7 +246,7 @@ class MesaContext:
             for i in range(n):
                 load(mats_gl[i])
                 draw(mode, verts_per * i, verts_per)
-            self._check("drawing the samples")
+            self.check("drawing the samples")
             image = self.read()
         finally:
             GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
