@@ -55,7 +55,8 @@ class TestInputError:
         assert str(error) == line
 
     def test_array_value_is_compact(self):
-        assert str(InputError("bad", key="v", value=np.array([1.0, 2.0]))) == "v: bad, got [1., 2.]"
+        with np.printoptions(legacy="1.13"):  # as colour-science sets it on import
+            assert str(InputError("bad", key="v", value=np.array([1.0, 2.0]))) == "v: bad, got [1., 2.]"
 
     def test_long_value_is_cut(self):
         text = str(InputError("bad", value="x" * 500))

@@ -52,7 +52,8 @@ def describe_value(value: object) -> str:
     holds them (``nan``, ``inf``).
     """
     if isinstance(value, np.ndarray):
-        return np.array2string(value, separator=", ", threshold=12)
+        # legacy=False: importing colour-science switches numpy's global printing to its 1.13 style
+        return np.array2string(value, separator=", ", threshold=12, legacy=False)
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
     text = repr(value)
