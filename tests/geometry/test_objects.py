@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from helpers.rays import ray, triangle_mesh
+from phonglab.errors import InputError
 from phonglab.geometry.objects import Box, Mesh, Plane, Sphere, Transform
 from phonglab.geometry.trace import trace
 
@@ -111,8 +112,9 @@ class TestValidation:
         ],
     )
     def test_bad_values_name_the_field(self, factory, field):
-        with pytest.raises(ValueError, match=field):
+        with pytest.raises(InputError) as info:
             factory()
+        assert info.value.key == field
 
     def test_message_names_value(self):
         with pytest.raises(ValueError, match="-2.5"):

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_triple
+from .._validate import as_scalar, as_triple
 
 __all__ = [
     "PerspectiveCamera",
@@ -28,17 +28,6 @@ __all__ = [
     "generate_rays",
     "subpixel_offsets",
 ]
-
-
-def _finite_scalar(name: str, value) -> float:
-    """Return ``value`` as a finite float or raise ``ValueError``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return number
 
 
 class _CameraFrame:
@@ -116,7 +105,7 @@ class PerspectiveCamera(_CameraFrame):
 
     def __post_init__(self) -> None:
         self._validate_frame()
-        fov = _finite_scalar("fov", self.fov)
+        fov = as_scalar(self.fov, "fov")
         if not 0.0 < fov < 180.0:
             raise ValueError(f"fov must lie strictly between 0 and 180 degrees, got {self.fov!r}")
         object.__setattr__(self, "fov", fov)
@@ -146,7 +135,7 @@ class OrthographicCamera(_CameraFrame):
 
     def __post_init__(self) -> None:
         self._validate_frame()
-        height = _finite_scalar("height", self.height)
+        height = as_scalar(self.height, "height")
         if not height > 0.0:
             raise ValueError(f"height must be positive, got {self.height!r}")
         object.__setattr__(self, "height", height)

@@ -7,14 +7,14 @@ Objects are frozen value objects; each carries a :class:`Transform` whose :attr:
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .._validate import as_triple
+from .._validate import as_integer, as_positive, as_triple
+from ..errors import InputError
 
 __all__ = [
     "Box",
@@ -36,39 +36,24 @@ __all__ = [
 # Validation helpers
 
 
-def _positive(name: str, value) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return number
-
-
-def _positive_vector(name: str, value, length: int) -> tuple[float, ...]:
+def _positive_vector(name: str, value: object, length: int) -> tuple[float, ...]:
+    """Return ``value`` as ``length`` positive finite floats, or raise `InputError` keyed ``name``."""
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {length} positive finite numbers, got {value!r}") from None
+        raise InputError(f"expected {length} positive finite numbers", key=name, value=value) from None
     if array.shape != (length,) or not np.all(np.isfinite(array)) or not np.all(array > 0.0):
-        raise ValueError(f"{name} must be {length} positive finite numbers, got {value!r}")
+        raise InputError(f"expected {length} positive finite numbers", key=name, value=value)
     return tuple(float(c) for c in array)
 
 
-def _material(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _validate_materials(obj) -> None:
-    object.__setattr__(obj, "material_id", _material("material_id", obj.material_id, 0))
+    object.__setattr__(obj, "material_id", as_integer(obj.material_id, "material_id", 0))
     object.__setattr__(
-        obj, "back_material_id", _material("back_material_id", obj.back_material_id, -1)
+        obj, "back_material_id", as_integer(obj.back_material_id, "back_material_id", -1)
     )
     if not isinstance(obj.transform, Transform):
-        raise ValueError(f"transform must be a Transform, got {obj.transform!r}")
+        raise InputError("expected a Transform", key="transform", value=obj.transform)
 
 
 # --------------------------------------------------------------------------------------
@@ -117,7 +102,7 @@ class Transform:
             scale = (scale, scale, scale)
         scale = as_triple(scale, "scale")
         if any(c == 0.0 for c in scale):
-            raise ValueError(f"scale must be non-zero, got {self.scale!r}")
+            raise InputError("must be non-zero", key="scale", value=self.scale)
         object.__setattr__(self, "scale", scale)
 
     @property
@@ -174,7 +159,7 @@ class Sphere:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", as_triple(self.center, "center"))
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        object.__setattr__(self, "radius", as_positive(self.radius, "radius"))
         _validate_materials(self)
 
 
@@ -234,7 +219,7 @@ class Plane:
         normal = np.asarray(as_triple(self.normal, "normal"))
         length = np.linalg.norm(normal)
         if length == 0.0:
-            raise ValueError(f"normal must be non-zero, got {self.normal!r}")
+            raise InputError("must be non-zero", key="normal", value=self.normal)
         object.__setattr__(self, "normal", tuple(float(c) for c in normal / length))
         if self.size is not None:
             object.__setattr__(self, "size", _positive_vector("size", self.size, 2))
@@ -304,30 +289,22 @@ class Mesh:
     def __post_init__(self) -> None:
         vertices = np.array(self.vertices, dtype=np.float64)
         if vertices.ndim != 2 or vertices.shape[1] != 3 or not np.all(np.isfinite(vertices)):
-            raise ValueError(
-                f"vertices must be a finite (V, 3) array, got shape {vertices.shape}"
-            )
+            raise InputError("must be a finite (V, 3) array", key="vertices", value=f"shape {vertices.shape}")
         faces = np.asarray(self.faces)
         if faces.ndim != 2 or faces.shape[1] != 3 or not np.issubdtype(faces.dtype, np.integer):
-            raise ValueError(
-                f"faces must be an integer (F, 3) array, got shape {faces.shape} "
-                f"and dtype {faces.dtype}"
-            )
+            raise InputError("must be an integer (F, 3) array", key="faces",
+                             value=f"shape {faces.shape} and dtype {faces.dtype}")
         if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
-            raise ValueError(
-                f"faces must index vertices 0..{len(vertices) - 1}, "
-                f"got indices {faces.min()}..{faces.max()}"
-            )
+            raise InputError(f"must index vertices 0..{len(vertices) - 1}", key="faces",
+                             value=f"indices {faces.min()}..{faces.max()}")
         faces = faces.astype(np.int32)
         if self.vertex_normals is None:
             normals = _area_weighted_normals(vertices, faces)
         else:
             normals = np.array(self.vertex_normals, dtype=np.float64)
             if normals.shape != vertices.shape or not np.all(np.isfinite(normals)):
-                raise ValueError(
-                    f"vertex_normals must be a finite {vertices.shape} array, "
-                    f"got shape {normals.shape}"
-                )
+                raise InputError(f"must be a finite {vertices.shape} array", key="vertex_normals",
+                                 value=f"shape {normals.shape}")
             normals = normalised(normals)
         for name, array in (("vertices", vertices), ("faces", faces), ("vertex_normals", normals)):
             array.setflags(write=False)
