@@ -1,8 +1,12 @@
 """Write a render's files: ``<name>.exr`` (scene-linear, unclamped) and ``<name>.png`` (display-encoded).
 
-Both files carry the same provenance (phonglab version, scene SHA-256, model preset and flags). Each is
-written to a temporary file in the output folder and renamed into place, so an existing file is replaced
-whole or not at all.
+``<name>.exr`` holds the scene-linear, unclamped RGB (and the AOV layers asked for), tagged with its colour
+space: ``colorInteropID`` (the OCIO/OpenImageIO interop ID, e.g. ``lin_rec709_scene``) and ``chromaticities``.
+``<name>.png`` holds the display-encoded code values, tagged by `phonglab.io.png.write_png` from its encoding
+(``cICP`` and the classic chunks). Both carry the same provenance under keys of one namespace
+(`phonglab.metadata.METADATA_KEYS`: ``phonglab:version``, ``phonglab:scene_sha256``…); the PNG adds how
+it was displayed.
+The two files are renamed into place together, after both are complete, or not at all.
 """
 
 from __future__ import annotations
@@ -14,28 +18,33 @@ import numpy as np
 
 from . import __version__
 from .display import quantize, to_display
+from .io.atomic import atomic_files
 from .io.exr import write_exr
 from .io.png import write_png
+from .metadata import display_metadata, metadata
 from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
 from .spaces import WorkingSpace, working_space
 
-__all__ = ["provenance", "write_outputs", "output_paths"]
+__all__ = ["DATA_LAYERS", "output_paths", "provenance", "write_outputs"]
+
+DATA_LAYERS = ("N", "P", "Z")
+"""AOV layers that hold data, not colour: stored as float32 even in a half-float EXR."""
 
 
 def provenance(scene: Scene) -> dict[str, str]:
-    """String attributes describing how a picture was made."""
+    """The metadata describing how a picture of ``scene`` was made (namespaced keys)."""
     settings = scene.render
-    return {
-        "phonglab_version": __version__,
-        "scene": scene.source.name if scene.source is not None else "<dict>",
-        "scene_sha256": scene.sha256,
-        "model": settings.model_name,
-        "model_flags": json.dumps(settings.model.flags, sort_keys=True),
-        "samples_per_pixel": str(settings.samples**2),
-        "working_space": settings.colour_space,
-        "mode": settings.mode,
-    }
+    return metadata(
+        version=__version__,
+        scene=scene.source.name if scene.source is not None else "<dict>",
+        scene_sha256=scene.sha256,
+        model=settings.model_name,
+        model_flags=json.dumps(settings.model.flags, sort_keys=True),
+        samples_per_pixel=str(settings.samples**2),
+        working_space=working_space(settings.colour_space).name,
+        mode=settings.mode,
+    )
 
 
 def output_paths(scene: Scene, outdir: Path) -> tuple[Path, Path]:
@@ -44,11 +53,13 @@ def output_paths(scene: Scene, outdir: Path) -> tuple[Path, Path]:
 
 
 def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tuple[Path, Path]:
-    """Write ``result`` as EXR (with the AOV layers it has) and PNG (through the scene's display transform;
-    by default the GL look: exposure, clamp, sRGB).
+    """Write ``result`` as EXR (with its AOV layers) and PNG (through the scene's display transform).
 
-    The EXR is in the working space (its ``chromaticities`` and ``colourSpace`` say which); the display
-    transform converts to the display's primaries (Bradford adaptation where the whites differ).
+    The PNG's default display is the GL look: exposure, clamp, sRGB.
+    The EXR is in the working space (its ``colorInteropID`` and ``chromaticities`` say which); the display
+    transform converts to the display's primaries (Bradford adaptation where the whites differ). Both files
+    are written to temporary names and renamed into place together; if either fails, neither is, and an
+    output folder this call created is removed again.
 
     Returns the two paths. ``outdir`` is created if needed.
     """
@@ -58,15 +69,19 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     settings = scene.output
     space = working_space(scene.render.colour_space)
     code_values = display_code_values(result.rgb, settings, space)  # may reject an OCIO view: nothing written yet
-    outdir.mkdir(parents=True, exist_ok=True)
     layers = {name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}
-    write_exr(exr_path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
-              chromaticities=space.chromaticities, colour_space=space.exr_name, attributes=attributes,
-              layers=layers or None)
-    png_text = dict(attributes, exposure_ev=f"{settings.exposure:g}", display=settings.display,
-                    encoding=settings.encoding)
-    write_png(png_path, code_values, text=png_text, encoding=settings.encoding)
-    return exr_path, png_path
+    png_text = {**attributes, **display_metadata(settings.display, settings.encoding, settings.exposure)}
+
+    def exr(tmp: Path) -> None:
+        write_exr(tmp, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
+                  chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=attributes,
+                  layers=layers or None, float_layers=DATA_LAYERS)
+
+    def png(tmp: Path) -> None:
+        write_png(tmp, code_values, text=png_text, encoding=settings.encoding)
+
+    written = atomic_files(outdir, {exr_path.name: exr, png_path.name: png})
+    return written[exr_path.name], written[png_path.name]
 
 
 def display_code_values(rgb: np.ndarray, settings: OutputSettings, space: WorkingSpace) -> np.ndarray:

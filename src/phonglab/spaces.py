@@ -20,7 +20,9 @@ Nothing else in phonglab keeps a table of spaces: the display encodings' primari
 
 from __future__ import annotations
 
+import contextlib
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Final
 
@@ -33,11 +35,15 @@ from .errors import InputError
 __all__ = [
     "CHROMATIC_ADAPTATION_TRANSFORMS",
     "DEFAULT_WORKING_SPACE",
+    "CHROMATICITY_TOLERANCE",
+    "HEADER_SPACE_ATTRIBUTES",
     "RGB_to_RGB",
     "WORKING_SPACES",
     "WorkingSpace",
     "matrix_RGB_to_RGB",
     "matrix_chromatic_adaptation",
+    "space_of_chromaticities",
+    "space_of_header",
     "working_space",
 ]
 
@@ -312,3 +318,64 @@ def RGB_to_RGB(RGB: ArrayLike, source: str | WorkingSpace, target: str | Working
     green = values[..., 1:2]
     converted: Matrix = (values - green) @ matrix_RGB_to_RGB(source, target, adaptation).T + green
     return converted
+
+
+CHROMATICITY_TOLERANCE: Final = 5e-4
+"""Largest difference of a CIE x or y coordinate for EXR ``chromaticities`` to name a space of the table (the
+published primaries are given to 3-4 decimals; OpenEXR stores them as float32)."""
+
+HEADER_SPACE_ATTRIBUTES: Final = ("colorInteropID", "chromaticities", "phonglab:working_space", "colourSpace")
+"""The EXR attributes `space_of_header` consults, in order: the OCIO/OIIO interop ID, the standard primaries
+attribute, phonglab's own key, and the ``colourSpace`` string of files written before the interop ID."""
+
+
+def space_of_chromaticities(values: object) -> WorkingSpace | None:
+    """The working space whose primaries and white match an EXR ``chromaticities`` attribute, if any.
+
+    Parameters
+    ----------
+    values
+        Eight numbers: red x, y, green x, y, blue x, y, white x, y (or anything else, which matches nothing).
+
+    Returns
+    -------
+    WorkingSpace or None
+        The entry whose eight coordinates are all within `CHROMATICITY_TOLERANCE`.
+    """
+    try:
+        xy = np.asarray(values, dtype=np.float64).reshape(8)
+    except (TypeError, ValueError):
+        return None
+    for space in WORKING_SPACES.values():
+        if np.all(np.abs(xy - np.asarray(space.chromaticities)) <= CHROMATICITY_TOLERANCE):
+            return space
+    return None
+
+
+def space_of_header(header: Mapping[str, object]) -> tuple[WorkingSpace, str | None]:
+    """The working space an EXR header says its RGB is in, and the attribute that said so.
+
+    Parameters
+    ----------
+    header
+        The header attributes (as `phonglab.io.exr.read_exr` returns them).
+
+    Returns
+    -------
+    space : WorkingSpace
+        From the first of `HEADER_SPACE_ATTRIBUTES` that names a space of the table; the default working space
+        (linear Rec. 709, the EXR format's own default primaries) when none does.
+    attribute : str or None
+        The attribute used, or ``None`` when the default was assumed.
+    """
+    for attribute in HEADER_SPACE_ATTRIBUTES:
+        if attribute not in header:
+            continue
+        if attribute == "chromaticities":
+            space = space_of_chromaticities(header[attribute])
+            if space is not None:
+                return space, attribute
+            continue
+        with contextlib.suppress(InputError):
+            return working_space(header[attribute]), attribute  # type: ignore[arg-type]
+    return WORKING_SPACES[DEFAULT_WORKING_SPACE], None

@@ -32,11 +32,11 @@ def test_public_names():
 def test_outputs_are_the_renders_with_provenance(reference):
     rgb, header, _ = read_exr_bytes(reference["default-s16-ev1.exr"])
     assert rgb.shape == (24, 32, 3)
-    assert header["scene"] == "default.toml" and header["phonglab_version"] == phonglab.__version__
+    assert header["phonglab:scene"] == "default.toml" and header["phonglab:version"] == phonglab.__version__
     assert not any("time" in key.lower() or "date" in key.lower() for key in header if key not in
                    ("lineOrder",))
     jobs = {j.name: j for j in load_jobs(SWEEP)}
-    assert header["scene_sha256"] == jobs["default-s16-ev1"].scene_sha256
+    assert header["phonglab:scene_sha256"] == jobs["default-s16-ev1"].scene_sha256
     # exposure changes the PNG's pixels only; the shininess changes the EXR's
     assert (read_exr_bytes(reference["default-s16-ev-1.exr"])[0] == rgb).all()
     assert not (read_exr_bytes(reference["default-s64-ev1.exr"])[0] == rgb).all()
@@ -47,7 +47,7 @@ def test_png_outputs_are_readable(reference, tmp_path):
     path = tmp_path / "x.png"
     path.write_bytes(reference["default-s4-ev1.png"])
     image, text, srgb = read_png(path)
-    assert image.shape == (24, 32, 3) and srgb and text["exposure_ev"] == "1"
+    assert image.shape == (24, 32, 3) and srgb and text["phonglab:exposure_ev"] == "1"
 
 
 def _assert_consistent_subset(outdir: Path, names) -> None:

@@ -104,12 +104,12 @@ class TestRenderCommand:
         assert rgb.dtype == np.float32 and rgb.shape == (30, 40, 3)
         assert rgb.max() > 1.0  # HDR: the emissive sphere is not clamped
         assert header["compression"] == OpenEXR.ZIP_COMPRESSION
-        assert header["phonglab_version"] and len(header["scene_sha256"]) == 64
-        assert header["model"] == "slides"
-        assert json.loads(header["model_flags"])["clamp"] == "none"
+        assert header["phonglab:version"] and len(header["phonglab:scene_sha256"]) == 64
+        assert header["phonglab:model"] == "slides"
+        assert json.loads(header["phonglab:model_flags"])["clamp"] == "none"
         image, depth, texts, srgb = read_png(out / "tiny.png")
         assert depth == bits and srgb
-        assert texts["scene_sha256"] == header["scene_sha256"]
+        assert texts["phonglab:scene_sha256"] == header["phonglab:scene_sha256"]
         expected = srgb_encode(np.clip(rgb.astype(np.float64), 0, 1)) * (2**bits - 1)
         assert np.abs(image - expected).max() <= 1.0
 
@@ -121,7 +121,7 @@ class TestRenderCommand:
         text = subprocess.run([tool, str(tmp_path / "tiny.exr")], capture_output=True, text=True, check=True).stdout
         assert "R, 32-bit floating-point" in text and "zip" in text
         assert "chromaticities" in text and "0.3127 0.329" in text
-        assert "scene_sha256" in text
+        assert "phonglab:scene_sha256" in text
 
     def test_aovs_layers(self, scene_file, tmp_path):
         assert main(["render", str(scene_file), "-o", str(tmp_path), "--aovs", "-q"]) == 0
@@ -146,7 +146,7 @@ class TestRenderCommand:
                      "--model", "opengl", "--name", "small", "-q"]) == 0
         exr = OpenEXR.File(str(tmp_path / "small.exr"), separate_channels=True)
         assert exr.channels()["R"].pixels.shape == (10, 20)
-        assert exr.header()["model"] == "opengl"
+        assert exr.header()["phonglab:model"] == "opengl"
         assert exr.channels()["R"].pixels.max() <= 1.0  # OpenGL clamps
 
     def test_schema(self, capsys):
@@ -225,7 +225,7 @@ class TestDisplayAndCompareCommands:
         first, second = ((tmp_path / run / "tiny.png").read_bytes() for run in ("a", "b"))
         assert first == second
         image, _, texts, _ = read_png(tmp_path / "a" / "tiny.png")
-        assert texts["display"] == "reinhard"
+        assert texts["phonglab:display"] == "reinhard"
         assert main(["render", str(scene_file), "-o", str(tmp_path / "c"), "-q"]) == 0
         clipped, *_ = read_png(tmp_path / "c" / "tiny.png")
         assert not np.array_equal(image, clipped)

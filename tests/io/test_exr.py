@@ -103,13 +103,13 @@ class TestWriteExrPixels:
 
 
 class TestWriteExrHeader:
-    def test_default_chromaticities_and_colour_space(self, tmp_path, rgb):
+    def test_default_chromaticities_and_no_space_name(self, tmp_path, rgb):
         header = _header(write_exr(tmp_path / "a.exr", rgb))
         np.testing.assert_allclose(header["chromaticities"], REC709_D65_CHROMATICITIES, atol=1e-7)
         np.testing.assert_allclose(
             header["chromaticities"], (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290), atol=1e-7
         )
-        assert header["colourSpace"] == "lin_rec709"
+        assert "colourSpace" not in header and "colorInteropID" not in header  # only what the caller says
         assert header["compression"] == OpenEXR.ZIP_COMPRESSION
         assert [c.name for c in header["channels"]] == ["B", "G", "R"]
 
@@ -272,7 +272,7 @@ class TestReadExr:
 class TestExrheader:
     def test_header_lists_channels_compression_chromaticities(self, tmp_path, rgb):
         path = write_exr(
-            tmp_path / "a.exr", rgb,
+            tmp_path / "a.exr", rgb, interop_id="lin_rec709_scene",
             attributes={"phonglabScene": "default.toml"},
             layers={"Z": (rgb[..., 0], None)},
         )
@@ -287,7 +287,7 @@ class TestExrheader:
         assert "green (0.3 0.6)" in out
         assert "blue  (0.15 0.06)" in out
         assert "white (0.3127 0.329)" in out
-        assert 'colourSpace (type string): "lin_rec709"' in out
+        assert 'colorInteropID (type string): "lin_rec709_scene"' in out
         assert 'phonglabScene (type string): "default.toml"' in out
 
     def test_half_channels(self, tmp_path, rgb):

@@ -261,7 +261,7 @@ class TestWriteCompare:
 
         codes, text, has_srgb = read_png(paths["contact.png"])
         np.testing.assert_array_equal(codes, contact_image(image))
-        assert has_srgb and text["phonglab display"] == "reinhard"
+        assert has_srgb and text["phonglab:display"] == "reinhard"
 
     def test_clipped_exr_channels(self, tmp_path):
         image = seven_over()
@@ -276,7 +276,7 @@ class TestWriteCompare:
         np.testing.assert_allclose(overshoot[9, 2], [0.0, 0.0, 8.0])
         np.testing.assert_allclose(overshoot[4, 4], [2.0, 2.0, 0.0])
         np.testing.assert_allclose(layers["stops"][0][8, 8, 0], 2.0)
-        assert header["colourSpace"] == "Linear Rec.709 (sRGB)"
+        assert "colourSpace" not in header and header["phonglab:working_space"] == "sRGB"
         assert header["colorInteropID"] == "lin_rec709_scene"
         assert header["chromaticities"] == pytest.approx(working_space("sRGB").chromaticities)
 
@@ -315,7 +315,7 @@ class TestWriteCompare:
         p3 = working_space("Display P3")
         assert report["settings"]["luminance_weights"] == list(p3.luminance_weights)
         rgb, header, layers = read_exr(paths["clipped.exr"])
-        assert header["colourSpace"] == "Linear P3-D65"
+        assert header["phonglab:working_space"] == "Display P3"
         assert header["colorInteropID"] == "lin_p3d65_scene"
         assert header["chromaticities"] == pytest.approx(p3.chromaticities)
         np.testing.assert_array_equal(rgb[3, 7], [1.0, 1.0, 1.0])
@@ -324,14 +324,15 @@ class TestWriteCompare:
 
     def test_display_p3_from_the_command_line(self, tmp_path):
         acescg = working_space("ACEScg")
-        write_exr(tmp_path / "r.exr", seven_over(), colour_space=acescg.exr_name, interop_id=acescg.interop_id)
+        write_exr(tmp_path / "r.exr", seven_over(), chromaticities=acescg.chromaticities,
+                  interop_id=acescg.interop_id)
         assert main(["compare", str(tmp_path / "r.exr"), "-o", str(tmp_path / "cmp"), "--encoding",
                      "display-p3"]) == 0
         report = json.loads((tmp_path / "cmp" / "report.json").read_text())
         assert report["settings"]["working_space"] == "ACEScg"
         assert report["settings"]["encoding"] == "display-p3"
         _, header, _ = read_exr(tmp_path / "cmp" / "clipped.exr")
-        assert header["colourSpace"] == "Linear P3-D65"
+        assert header["phonglab:working_space"] == "Display P3"
         assert header["colorInteropID"] == "lin_p3d65_scene"
 
     @pytest.mark.parametrize("display", ["schlick1994", "tumblin1999", "normalisation", "pbr-neutral", "agx"])
@@ -344,20 +345,55 @@ class TestWriteCompare:
         assert "not hue-preserving" not in format_report_md(compare_clamp(seven_over()))
 
 
+def _oiio_exr(path, rgb, **attributes):
+    """Write ``rgb`` with OpenImageIO (another tool's EXR), with only the given header attributes."""
+    import OpenImageIO as oiio
+
+    spec = oiio.ImageSpec(rgb.shape[1], rgb.shape[0], 3, oiio.FLOAT)
+    for name, value in attributes.items():
+        if name == "chromaticities":
+            spec.attribute(name, oiio.TypeDesc("float[8]"), tuple(value))
+        else:
+            spec.attribute(name, value)
+    output = oiio.ImageOutput.create(str(path))
+    output.open(str(path), spec)
+    output.write_image(np.ascontiguousarray(rgb, dtype=np.float32))
+    output.close()
+
+
 class TestReadRender:
     def test_round_trip(self, tmp_path):
         acescg = working_space("ACEScg")
-        write_exr(tmp_path / "r.exr", seven_over(), colour_space=acescg.exr_name, interop_id=acescg.interop_id)
-        rgb, space = read_render(tmp_path / "r.exr")
+        write_exr(tmp_path / "r.exr", seven_over(), chromaticities=acescg.chromaticities,
+                  interop_id=acescg.interop_id)
+        rgb, space, attribute = read_render(tmp_path / "r.exr")
         np.testing.assert_allclose(rgb, seven_over())
-        assert space == "ACEScg"
+        assert (space, attribute) == ("ACEScg", "colorInteropID")
 
-    @pytest.mark.parametrize(("tag", "expected"), [("acescg", "ACEScg"), ("lin_p3d65", "Display P3"),
+    def test_other_tools_file_tagged_only_by_chromaticities(self, tmp_path):
+        _oiio_exr(tmp_path / "r.exr", seven_over(), chromaticities=working_space("ACEScg").chromaticities)
+        _, header, _ = read_exr(tmp_path / "r.exr")
+        assert "colorInteropID" not in header
+        assert read_render(tmp_path / "r.exr")[1:] == ("ACEScg", "chromaticities")
+
+    def test_other_tools_file_tagged_only_by_interop_id(self, tmp_path):
+        _oiio_exr(tmp_path / "r.exr", seven_over(), colorInteropID="lin_rec2020_scene")
+        _, header, _ = read_exr(tmp_path / "r.exr")
+        assert "chromaticities" not in header
+        assert read_render(tmp_path / "r.exr")[1:] == ("Rec.2020", "colorInteropID")
+
+    def test_untagged_file_is_assumed_rec709(self, tmp_path):
+        _oiio_exr(tmp_path / "r.exr", seven_over())
+        assert read_render(tmp_path / "r.exr")[1:] == ("sRGB", None)
+
+    @pytest.mark.parametrize(("tag", "expected"), [("acescg", "ACEScg"), ("Linear P3-D65", "Display P3"),
                                                    ("lin_rec2020_scene", "Rec.2020"), ("Adobe RGB", "sRGB")])
-    def test_colour_space_names(self, tmp_path, tag, expected):
-        # Older phonglab renders were tagged with the display's names; unknown tags fall back to sRGB.
-        write_exr(tmp_path / "r.exr", seven_over(), colour_space=tag, interop_id=None)
-        assert read_render(tmp_path / "r.exr")[1] == expected
+    def test_older_colour_space_names(self, tmp_path, tag, expected):
+        # Files from before the interop ID carried only a colourSpace name; unknown names fall back to sRGB.
+        path = tmp_path / "r.exr"
+        channels = {c: np.full((2, 3), 0.5, np.float32) for c in "RGB"}
+        OpenEXR.File({"type": OpenEXR.scanlineimage, "colourSpace": tag}, channels).write(str(path))
+        assert read_render(path)[1] == expected
 
     def test_interop_id_comes_first(self, tmp_path):
         write_exr(tmp_path / "r.exr", seven_over(), colour_space="Linear Rec.709 (sRGB)", interop_id="lin_ap1_scene")

@@ -148,7 +148,7 @@ class TestSpectralRenders:
         parsed = scene({("render", "colour_space"): "Rec.2020"})
         write_outputs(parsed, render(parsed), tmp_path)
         _, header, _ = read_exr(tmp_path / "render.exr")
-        assert header["colourSpace"] == "Linear Rec.2020"
+        assert header["colorInteropID"] == "lin_rec2020_scene" and header["phonglab:working_space"] == "Rec.2020"
         np.testing.assert_allclose(header["chromaticities"][:2], (0.708, 0.292), atol=1e-6)
 
 

@@ -20,6 +20,7 @@ from .. import __version__
 from .._lookup import choose
 from ..batch.executors import one_line
 from ..errors import InputError
+from ..metadata import metadata
 from . import batch
 from .exit_codes import ExitCode
 from .progress import Progress
@@ -178,8 +179,12 @@ def _compare(args: argparse.Namespace) -> int:
     if args.input.suffix.lower() == ".exr":
         if args.rgb_vs_spectral:
             raise InputError("needs a scene file, not a render", key="--rgb-vs-spectral", source=args.input.name)
-        rgb, space = read_render(args.input)
-        samples, provenance = None, {"source": args.input.name}
+        rgb, space, attribute = read_render(args.input)
+        print(f"phonglab: {args.input.name}: working space {space} "
+              f"({f'from {attribute}' if attribute else 'assumed: no colour-space attribute'})", file=sys.stderr)
+        samples = None
+        provenance = metadata(source=args.input.name, working_space=space,
+                              working_space_from=attribute or "assumed")
     else:
         scene = _load_scene(args.input, {})
         if args.rgb_vs_spectral:

@@ -1,7 +1,9 @@
 """Atomic file output: write to a temporary name, rename into place on success.
 
 Every file phonglab writes goes through :func:`atomic_output` (or its callable
-form :func:`atomic_write`). The temporary file lives in the destination folder,
+form :func:`atomic_write`), and the files of one command through
+:func:`atomic_files`, which renames them into place together or not at all.
+The temporary file lives in the destination folder,
 so the final :func:`os.replace` is a same-file-system rename: readers see either
 the old file or the complete new one, never a partial write. If the writer
 raises, the temporary file is removed and an existing destination is left
@@ -13,10 +15,10 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
-__all__ = ["atomic_output", "atomic_write"]
+__all__ = ["atomic_files", "atomic_output", "atomic_write"]
 
 
 def _temporary_prefix(destination: Path) -> str:
@@ -157,3 +159,38 @@ def atomic_write(
     with atomic_output(path) as tmp:
         writer(tmp)
     return Path(path)
+
+
+def atomic_files(folder: str | os.PathLike[str], writers: Mapping[str, Callable[[Path], object]]) -> dict[str, Path]:
+    """Write every file of ``writers`` into ``folder``, or none of them.
+
+    Each ``writers[name](tmp)`` writes the complete file to a temporary path next to ``folder / name``. Only
+    when every writer has succeeded are the files renamed into place; if one raises, every temporary file is
+    removed, existing files are left as they were, the folders this call created are removed again, and the
+    exception propagates.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        Destination folder; created (with parents) if missing.
+    writers : mapping of str to callable
+        File name → writer taking the temporary path.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        File name → its final path, in the order of ``writers``.
+    """
+    folder = Path(folder)
+    missing = [path for path in (folder, *folder.parents) if not path.exists()]
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        with contextlib.ExitStack() as stack:
+            for name, write in writers.items():
+                write(stack.enter_context(atomic_output(folder / name)))
+    except BaseException:
+        for path in missing:
+            with contextlib.suppress(OSError):
+                path.rmdir()
+        raise
+    return {name: folder / name for name in writers}

@@ -4,8 +4,9 @@
 separate channels ``R``, ``G``, ``B`` (float32, or half on request), optional
 extra layers (per-term AOVs, normals, depth, masks), the ``chromaticities``
 attribute, the ``colorInteropID`` string attribute (the OCIO/OpenImageIO interop ID
-of the colour space, e.g. ``lin_rec709_scene``), a ``colourSpace`` string attribute
-and any provenance strings. The
+of the colour space, e.g. ``lin_rec709_scene``), optionally a ``colourSpace``
+string attribute (the name files before the interop ID carried) and any
+provenance strings. The
 file is written to a temporary name and renamed into place, so a failure never
 leaves a partial file. :func:`read_exr` reads such files (and ordinary RGB EXRs)
 back.
@@ -216,8 +217,8 @@ def write_exr(
     half: bool = False,
     compression: str = "zip",
     chromaticities: Sequence[float] = REC709_D65_CHROMATICITIES,
-    colour_space: str = "lin_rec709",
-    interop_id: str | None = "lin_rec709_scene",
+    colour_space: str | None = None,
+    interop_id: str | None = None,
     attributes: Mapping[str, str] | None = None,
     layers: Layers | None = None,
     float_layers: Collection[str] = (),
@@ -244,15 +245,15 @@ def write_exr(
     chromaticities : sequence of 8 float, optional
         CIE xy of the red, green, blue primaries and the white point of the
         RGB values. Default Rec. 709 primaries with D65 white.
-    colour_space : str, optional
-        Name of the RGB space, stored in the ``colourSpace`` string attribute.
-        Default ``"lin_rec709"``.
+    colour_space : str or None, optional
+        A descriptive name of the RGB space, stored in the ``colourSpace``
+        string attribute; ``None`` (the default) writes none.
     interop_id : str or None, optional
         The colour space's OCIO/OpenImageIO interop ID (``lin_rec709_scene``,
         ``lin_ap1_scene``, ``lin_rec2020_scene``, ``lin_p3d65_scene``), stored
         in the ``colorInteropID`` string attribute that OpenImageIO 3 reads as
-        ``oiio:ColorSpace``; ``None`` writes no such attribute. It must name
-        the same space as ``chromaticities``.
+        ``oiio:ColorSpace``; ``None`` (the default) writes no such attribute.
+        It must name the same space as ``chromaticities``.
     attributes : mapping of str to str, optional
         Provenance (scene file, version, command line...), stored as string
         attributes. Names used by the EXR format itself are rejected.
@@ -291,7 +292,7 @@ def write_exr(
         "compression": _compression(compression),
         "type": OpenEXR.scanlineimage,
         "chromaticities": _chromaticities(chromaticities),
-        "colourSpace": str(colour_space),
+        **({"colourSpace": str(colour_space)} if colour_space else {}),
         **({"colorInteropID": str(interop_id)} if interop_id else {}),
         **_provenance(attributes),
     }

@@ -33,7 +33,6 @@ exposure, converted to the display encoding's primaries, i.e. exactly what
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
@@ -54,11 +53,11 @@ from ..display import (
     quantize,
     to_display,
 )
-from ..errors import InputError
+from ..io.atomic import atomic_files
 from ..io.exr import read_exr, write_exr
 from ..io.png import write_png
+from ..metadata import display_metadata, metadata
 from . import contact
-from ._files import write_files
 from .difference import delta_e2000_linear
 
 __all__ = [
@@ -435,11 +434,14 @@ def _md_value(value: object) -> str:
 
 
 def _clipped_layers(linear: NDArray[np.float64]) -> dict[str, tuple[NDArray, tuple[str, ...] | None]]:
-    """The ``mask``, ``overshoot`` (R, G, B) and ``stops`` layers of ``clipped.exr``."""
+    """The ``mask.Y``, ``overshoot`` (R, G, B) and ``stops.Y`` layers of ``clipped.exr``.
+
+    No bare channels other than R, G, B, A and Z: compositors (Blender's) drop them.
+    """
     return {
-        "mask": ((linear > 1.0).any(axis=-1).astype(np.uint32), None),
+        "mask": ((linear > 1.0).any(axis=-1).astype(np.uint32), ("Y",)),
         "overshoot": (np.maximum(linear - 1.0, 0.0).astype(np.float32), CHANNELS),
-        "stops": (_stops(linear).astype(np.float32), None),
+        "stops": (_stops(linear).astype(np.float32), ("Y",)),
     }
 
 
@@ -509,46 +511,47 @@ def write_compare(
     report_json = json.dumps(report, indent=2, allow_nan=False) + "\n"
     report_md = format_report_md(report)
     linear_space = get_encoding(encoding).space
-    return write_files(outdir, {
+    return atomic_files(outdir, {
         "report.json": lambda tmp: tmp.write_text(report_json, encoding="utf-8"),
         "report.md": lambda tmp: tmp.write_text(report_md, encoding="utf-8"),
-        "contact.png": lambda tmp: write_png(tmp, sheet, text={"phonglab display": display, **provenance}),
+        "contact.png": lambda tmp: write_png(tmp, sheet, text={**provenance, **metadata(display=display)}),
         "clipped.exr": lambda tmp: write_exr(
             tmp, linear.astype(np.float32), chromaticities=linear_space.chromaticities,
-            colour_space=linear_space.exr_name, interop_id=linear_space.interop_id,
-            attributes={"phonglabDisplay": display, **provenance},
-            layers=_clipped_layers(linear)),
+            interop_id=linear_space.interop_id, layers=_clipped_layers(linear),
+            attributes={**provenance, **display_metadata(display, encoding, ev),
+                        **metadata(working_space=linear_space.name)}),
     })
 
 
-def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str]:
-    """Read a render EXR for :func:`write_compare`: its RGB and working space.
+def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str, str | None]:
+    """Read a render EXR for :func:`write_compare`: its RGB, its working space and where that came from.
 
     Parameters
     ----------
     path : str or os.PathLike
-        An EXR with ``R``, ``G``, ``B`` channels.
+        An EXR with ``R``, ``G``, ``B`` channels (phonglab's or another tool's).
 
     Returns
     -------
     rgb : numpy.ndarray, shape (H, W, 3), float32
         The pixels, all finite.
     working_space : str
-        The canonical name (:data:`phonglab.spaces.WORKING_SPACES`) of the space the file's
-        ``colorInteropID`` or else ``colourSpace`` attribute names, where phonglab knows it; else ``"sRGB"``.
+        The canonical name (:data:`phonglab.spaces.WORKING_SPACES`) of the space the header names
+        (`phonglab.spaces.space_of_header`: ``colorInteropID``, else ``chromaticities``, else phonglab's own
+        key); ``"sRGB"`` where none does.
+    attribute : str or None
+        The header attribute the space was read from; ``None`` where it was assumed.
 
     Raises
     ------
     ValueError
         If the file is missing or not an EXR, lacks R/G/B (from
-        :func:`phonglab.exr.read_exr`), or holds NaN/infinite pixels (the
+        :func:`phonglab.io.exr.read_exr`), or holds NaN/infinite pixels (the
         message names the file and counts them).
     """
     rgb, header, _layers = read_exr(path)
     message = _non_finite_message(os.fspath(path), rgb)
     if message:
         raise ValueError(message)
-    for attribute in ("colorInteropID", "colourSpace"):
-        with contextlib.suppress(InputError):
-            return rgb, spaces.working_space(header.get(attribute)).name
-    return rgb, spaces.DEFAULT_WORKING_SPACE
+    space, attribute = spaces.space_of_header(header)
+    return rgb, space.name, attribute

@@ -16,12 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from ..display import quantize, to_display
+from ..io.atomic import atomic_files
 from ..io.exr import write_exr
 from ..io.png import write_png
+from ..metadata import metadata
+from ..output import provenance
 from ..render import render
 from ..scene.load import Scene, SceneError
 from ..spaces import working_space
-from ._files import write_files
 from .contact import Panel, contact_sheet, false_colour, scale_legend
 from .difference import delta_e2000_linear
 
@@ -95,12 +97,12 @@ def write_rgb_vs_spectral(scene: Scene, outdir: str | Path) -> dict[str, Path]:
 
     def exr(mode: str) -> Callable[[Path], None]:
         return lambda tmp: write_exr(tmp, result[mode], chromaticities=space.chromaticities,
-                                     colour_space=space.exr_name, interop_id=space.interop_id,
-                                     attributes={"mode": mode, "scene_sha256": scene.sha256})
+                                     interop_id=space.interop_id, attributes={**provenance(scene),
+                                                                              **metadata(mode=mode)})
 
-    return write_files(outdir, {
+    return atomic_files(outdir, {
         "rgb.exr": exr("rgb"),
         "spectral.exr": exr("spectral"),
-        "delta_e.png": lambda tmp: write_png(tmp, sheet, text={"scene_sha256": scene.sha256}),
+        "delta_e.png": lambda tmp: write_png(tmp, sheet, text=provenance(scene)),
         "delta_e.json": lambda tmp: tmp.write_text(report_json, encoding="utf-8"),
     })
