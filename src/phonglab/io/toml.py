@@ -6,23 +6,23 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from .files import read_limited
+
 __all__ = ["read_toml"]
 
 
 def read_toml(path: Path, kind: str, error: type[ValueError]) -> tuple[dict[str, Any], bytes]:
     """Parse the TOML file ``path``; returns (document, raw bytes).
 
-    Raises ``error`` with ``PATH: no such KIND file``, ``NAME: not a UTF-8 text file`` or ``NAME: TOML syntax
-    error: …``, where ``kind`` is e.g. ``"scene"`` or ``"jobs"``.
+    Raises ``error`` with ``PATH: no such KIND file`` (or another reason the file cannot be read: not a regular
+    file, larger than `phonglab.io.files.MAX_TEXT_BYTES`), ``NAME: not a UTF-8 text file``, ``NAME: TOML syntax
+    error: …`` (nesting too deep for the parser included), where ``kind`` is e.g. ``"scene"`` or ``"jobs"``.
     """
-    try:
-        content = path.read_bytes()
-    except FileNotFoundError:
-        raise error(f"{path}: no such {kind} file") from None
-    except OSError as failure:
-        raise error(f"{path}: cannot read the {kind} file ({failure.strerror})") from None
+    content = read_limited(path, kind, error)
     try:
         return tomllib.loads(content.decode("utf-8")), content
+    except RecursionError:
+        raise error(f"{path.name}: TOML syntax error: arrays or tables nested too deeply for the parser") from None
     except UnicodeDecodeError:
         raise error(f"{path.name}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as failure:
