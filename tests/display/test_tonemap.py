@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from phonglab._colour import colour_hdri, colour_science
 from phonglab.display.tonemap import (
     AGX_MAX_EV,
     AGX_MIN_EV,
     TONEMAPS,
-    colour_hdri_module,
-    colour_module,
     fit_peak,
     luminance,
     luminance_weights,
@@ -41,7 +40,7 @@ class TestLuminance:
         space = working_space(name)
         np.testing.assert_array_equal(luminance_weights(name), space.matrix_RGB_to_XYZ()[1])
         np.testing.assert_allclose(luminance_weights(space).sum(), 1.0, atol=1e-15)
-        derived = colour_module().normalised_primary_matrix(space.primaries, space.whitepoint)[1]
+        derived = colour_science().normalised_primary_matrix(space.primaries, space.whitepoint)[1]
         np.testing.assert_allclose(luminance_weights(name), derived, atol=1e-15)
 
     def test_any_leading_shape(self):
@@ -100,17 +99,17 @@ class TestColourHdri:
     )
     def test_equals_direct_call(self, name, suffix, params, takes_colourspace):
         rgb = _positive_image()
-        direct = getattr(colour_hdri_module(), f"tonemapping_operator_{suffix}")
+        direct = getattr(colour_hdri(), f"tonemapping_operator_{suffix}")
         kwargs = dict(params)
         if takes_colourspace:
-            kwargs["colourspace"] = colour_module().RGB_COLOURSPACES["sRGB"]
+            kwargs["colourspace"] = colour_science().RGB_COLOURSPACES["sRGB"]
         # colour-hdri derives its luminance from the primaries, as the space table does.
         np.testing.assert_allclose(tonemap(rgb, name, **params), direct(rgb, **kwargs), rtol=1e-12, atol=1e-15)
 
     def test_colourspace_is_passed(self):
         rgb = _positive_image()
-        expected = colour_hdri_module().tonemapping_operator_Schlick1994(
-            rgb, colourspace=colour_module().RGB_COLOURSPACES["ACEScg"]
+        expected = colour_hdri().tonemapping_operator_Schlick1994(
+            rgb, colourspace=colour_science().RGB_COLOURSPACES["ACEScg"]
         )
         np.testing.assert_allclose(tonemap(rgb, "schlick1994", colourspace="ACEScg"), expected, rtol=1e-12)
         assert not np.allclose(tonemap(rgb, "schlick1994", colourspace="sRGB"), expected, rtol=1e-6)

@@ -4,9 +4,9 @@ working-space RGB, and RGB upsampling (Jakob 2019, Mallett 2019) of reflectances
 import numpy as np
 import pytest
 
+from phonglab._colour import colour_science
 from phonglab.errors import InputError
 from phonglab.spectra import Colorimetry, SpectralGrid, illuminant
-from phonglab.spectra._colour import colour_science
 
 colour = colour_science()  # imported with its optional-dependency warnings silenced, as phonglab does
 GRID = SpectralGrid()

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from phonglab._colour import colour_science
 from phonglab.errors import InputError
 from phonglab.spectra import (
     SpectralGrid,
@@ -14,7 +15,6 @@ from phonglab.spectra import (
     read_csv,
     reflectance,
 )
-from phonglab.spectra._colour import colour_science
 
 colour = colour_science()  # imported with its optional-dependency warnings silenced, as phonglab does
 

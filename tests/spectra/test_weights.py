@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from phonglab import AmbientLight, DirectionalLight, LightModel, Material, PointLight, SpotLight, shade
+from phonglab._colour import colour_science
 from phonglab.shading.weights import ShadingWeights, pack_lights
 from phonglab.spectra import (
     Colorimetry,
@@ -20,7 +21,6 @@ from phonglab.spectra import (
     spectral_inputs,
     spectral_weights,
 )
-from phonglab.spectra._colour import colour_science
 
 colour = colour_science()  # imported with its optional-dependency warnings silenced, as phonglab does
 

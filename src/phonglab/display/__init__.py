@@ -26,8 +26,6 @@ from .quantize import dither, quantize
 from .tonemap import (
     TONEMAPS,
     ToneMap,
-    colour_hdri_module,
-    colour_module,
     fit_peak,
     luminance,
     luminance_weights,
@@ -62,8 +60,6 @@ __all__ = [
     "TONEMAPS",
     "ToneMap",
     "clip",
-    "colour_hdri_module",
-    "colour_module",
     "decode",
     "display_aces",
     "display_agx",

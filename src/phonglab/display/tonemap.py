@@ -31,23 +31,19 @@ whole array, so a pixel's result depends on the image it is part of.
 
 from __future__ import annotations
 
-import functools
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from types import ModuleType
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._colour import colour_hdri
 from .._lookup import choose
 from ..spaces import RGB_to_RGB, WorkingSpace, working_space
 
 __all__ = [
     "TONEMAPS",
     "ToneMap",
-    "colour_hdri_module",
-    "colour_module",
     "fit_peak",
     "luminance",
     "luminance_weights",
@@ -56,40 +52,6 @@ __all__ = [
     "tonemap_pbr_neutral",
     "tonemap_reinhard",
 ]
-
-#: Message of the warning colour-science and colour-hdri give on import when
-#: optional dependencies (Matplotlib...) are missing; silenced there only.
-_OPTIONAL_API_WARNING = r'".*" related API features are not available'
-
-
-def _quiet_import(name: str) -> ModuleType:
-    """Import ``name``, silencing only its optional-dependency import warnings."""
-    import importlib
-
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=_OPTIONAL_API_WARNING)
-        return importlib.import_module(name)
-
-
-@functools.cache
-def colour_module() -> ModuleType:
-    """Return the ``colour`` package (colour-science), imported on first use.
-
-    Returns
-    -------
-    module
-        ``colour``, imported with its "Matplotlib related API features are not
-        available" warning silenced (a ``ColourUsageWarning``).
-    """
-    return _quiet_import("colour")
-
-
-@functools.cache
-def colour_hdri_module() -> ModuleType:
-    """Return the ``colour_hdri`` package, imported on first use (warnings as :func:`colour_module`)."""
-    colour_module()
-    return _quiet_import("colour_hdri")
-
 
 def luminance_weights(colourspace: str | WorkingSpace = "sRGB") -> NDArray[np.float64]:
     """Return the weights giving relative luminance Y from linear RGB.
@@ -330,7 +292,7 @@ def _colour_hdri_operator(
     def operator(
         rgb: ArrayLike, *, colourspace: str | WorkingSpace = "sRGB", **params: float
     ) -> NDArray[np.float64]:
-        function = getattr(colour_hdri_module(), f"tonemapping_operator_{suffix}")
+        function = getattr(colour_hdri(), f"tonemapping_operator_{suffix}")
         values = np.asarray(rgb, dtype=np.float64)
         if takes_colourspace:
             params["colourspace"] = working_space(colourspace, key="colourspace")

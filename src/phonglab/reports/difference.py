@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..display.tonemap import colour_module
+from .._colour import colour_science
 from ..spaces import WorkingSpace, working_space
 
 __all__ = ["delta_e2000_linear"]
@@ -27,7 +27,7 @@ def delta_e2000_linear(rgb_a: ArrayLike, rgb_b: ArrayLike, space: str | WorkingS
     numpy.ndarray, shape (...)
         ΔE2000 per pixel, float64.
     """
-    colour = colour_module()
+    colour = colour_science()
     entry = working_space(space, key="space")
     labs = [colour.XYZ_to_Lab(entry.RGB_to_XYZ(np.maximum(np.asarray(rgb, dtype=np.float64), 0.0)),
                               entry.whitepoint) for rgb in (rgb_a, rgb_b)]

@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._colour import colour_science
 from .._lookup import choose
 from .._validate import as_triple
 from ..errors import InputError
 from ..spaces import CHROMATIC_ADAPTATION_TRANSFORMS, WorkingSpace, working_space
-from ._colour import colour_science
 from .spectrum import DEFAULT_GRID, SpectralGrid, Spectrum, _from_colour, illuminant
 from .upsampling import cached_reflectance, upsampling_method
 

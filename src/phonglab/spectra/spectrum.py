@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from .._colour import colour_science
 from .._lookup import choose, suggest
 from .._validate import as_nonnegative, as_scalar
 from ..errors import InputError
-from ._colour import colour_science
 
 __all__ = [  # noqa: F822  (ILLUMINANT_NAMES, REFLECTANCE_NAMES: module attributes loaded on access)
     "DEFAULT_GRID",

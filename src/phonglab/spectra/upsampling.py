@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._colour import colour_science
 from .._lookup import choose
 from ..errors import InputError
 from ..spaces import WorkingSpace
-from ._colour import colour_science
 from .spectrum import SpectralGrid
 
 if TYPE_CHECKING:
