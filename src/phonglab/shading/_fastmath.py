@@ -2,7 +2,7 @@
 
 ``power(x, y)`` for x ≥ 0, y ≥ 0, with 0^0 = 1. In float32 it is 2^(y·log2 x) with log2 and 2^f from short
 polynomials on the IEEE-754 fields, so the loops that call it vectorise; its relative error is within a
-few float32 ulps of ``x ** y`` (measured in tests/test_fastmath.py). In float64 it is ``x ** y``.
+few float32 ulps of ``x ** y`` (measured in tests/shading/test_fastmath.py). In float64 it is ``x ** y``.
 
 These functions are inlined into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
 ``kernel.py`` alone: after editing this file in a source checkout, touch ``kernel.py`` (or clear its
@@ -32,6 +32,8 @@ _S = TypeVar("_S", float, np.float32)
 _Codegen = Callable[[Any, Any, Signature, list[Any]], Any]
 """What an intrinsic's builder returns besides its signature: (context, IR builder, signature, LLVM args) -> the
 LLVM value (llvmlite has no type information)."""
+_Typed = tuple[Signature, _Codegen]
+"""What an intrinsic's typing function returns for argument types it accepts."""
 
 
 class _Select(Protocol):
@@ -40,31 +42,25 @@ class _Select(Protocol):
     def __call__(self, condition: bool | np.bool_, if_true: _R, if_false: _R, /) -> _R: ...
 
 
-def _bits_of_intrinsic(typingctx: object, x: types.Type) -> tuple[Signature, _Codegen] | None:
-    """Return the int32 bit pattern of a float32."""
-    if x != types.float32:
-        return None
+def _bitcast_intrinsic(source: types.Type, target: types.Type) -> Callable[[object, types.Type], _Typed | None]:
+    """Make the typing function of an intrinsic that returns the ``target`` scalar with a ``source`` one's bits."""
 
-    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
-        return builder.bitcast(args[0], context.get_value_type(types.int32))
+    def typer(typingctx: object, x: types.Type) -> _Typed | None:
+        if x != source:
+            return None
 
-    return types.int32(types.float32), codegen
+        def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+            return builder.bitcast(args[0], context.get_value_type(target))
 
+        return target(source), codegen
 
-def _float_of_intrinsic(typingctx: object, bits: types.Type) -> tuple[Signature, _Codegen] | None:
-    """Return the float32 whose bit pattern is the int32 ``bits``."""
-    if bits != types.int32:
-        return None
-
-    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
-        return builder.bitcast(args[0], context.get_value_type(types.float32))
-
-    return types.float32(types.int32), codegen
+    typer.__name__ = f"bitcast_{source}_to_{target}"
+    return typer
 
 
 def _select_intrinsic(
     typingctx: object, condition: types.Type, if_true: types.Type, if_false: types.Type
-) -> tuple[Signature, _Codegen] | None:
+) -> _Typed | None:
     """Return ``if_true if condition else if_false`` as one LLVM ``select``.
 
     Both values are computed and there is no branch, so loops using it vectorise.
@@ -80,8 +76,8 @@ def _select_intrinsic(
 
 # numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
 # numba code sees (the builders above describe them in numba's own types).
-_bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bits_of_intrinsic))
-_float_of = cast(Callable[[np.int32], np.float32], intrinsic(_float_of_intrinsic))
+_bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bitcast_intrinsic(types.float32, types.int32)))
+_float_of = cast(Callable[[np.int32], np.float32], intrinsic(_bitcast_intrinsic(types.int32, types.float32)))
 select = cast(_Select, intrinsic(_select_intrinsic))
 
 
