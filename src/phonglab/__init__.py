@@ -1,16 +1,18 @@
 """phonglab: the Phong illumination model of the slides and of OpenGL's fixed-function pipeline, in linear light.
 
-The value objects (lights, materials, the light model) import at once; `shade` and the other shading names
-load the compiled kernel (numba) on first use, so ``import phonglab`` and ``import phonglab.io`` stay light.
+The value objects (lights, materials, the light model: everything `phonglab.model` exports) import at once;
+`shade` and the other shading names load the compiled kernel (numba) on first use, so ``import phonglab`` and
+``import phonglab.io`` stay light.
 """
 
 from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-from .model.light_model import LightModel
-from .model.lights import AmbientLight, DirectionalLight, Light, PointLight, SpotLight, light_from_gl
-from .model.materials import Material
+from . import model as _model
+from .model.light_model import *  # noqa: F403  (from the modules: a type checker follows one level of * only)
+from .model.lights import *  # noqa: F403
+from .model.materials import *  # noqa: F403
 
 try:
     __version__ = version("phonglab")
@@ -20,20 +22,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 _LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading"}
 """Public name → the subpackage it is loaded from on first access."""
 
-__all__ = [
-    "AmbientLight",
-    "DirectionalLight",
-    "PointLight",
-    "SpotLight",
-    "Light",
-    "light_from_gl",
-    "Material",
-    "LightModel",
-    "shade",
-    "ShadingWeights",
-    "AOV_NAMES",
-    "__version__",
-]
+__all__ = [*_model.__all__, *_LAZY, "__version__"]
 
 
 def __getattr__(name: str) -> Any:

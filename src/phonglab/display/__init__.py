@@ -9,81 +9,16 @@
 colour-science, colour-hdri and OpenColorIO load only when a display that needs them is used.
 """
 
-from .encodings import (
-    ENCODINGS,
-    Encoding,
-    clip,
-    decode,
-    encode,
-    gamma22_decode,
-    gamma22_encode,
-    get_encoding,
-    srgb_decode,
-    srgb_encode,
-)
-from .ocio import ACES_CONFIG
-from .quantize import dither, quantize
-from .tonemap import (
-    TONEMAPS,
-    ToneMap,
-    fit_peak,
-    luminance,
-    luminance_weights,
-    tonemap,
-    tonemap_agx,
-    tonemap_pbr_neutral,
-    tonemap_reinhard,
-)
-from .transforms import (
-    DISPLAY_DESCRIPTIONS,
-    DISPLAYS,
-    HUE_PRESERVING_DISPLAYS,
-    display_aces,
-    display_agx,
-    display_clip,
-    display_linear,
-    display_ocio,
-    display_pbr_neutral,
-    display_reinhard,
-    exposure,
-    list_displays,
-    to_display,
-)
+# The modules under other names: `quantize` and `tonemap` are also the names of functions they export.
+from . import encodings as _encodings
+from . import ocio as _ocio
+from . import quantize as _quantize
+from . import tonemap as _tonemap
+from . import transforms as _transforms
+from .encodings import *  # noqa: F403
+from .ocio import *  # noqa: F403
+from .quantize import *  # noqa: F403
+from .tonemap import *  # noqa: F403
+from .transforms import *  # noqa: F403
 
-__all__ = [
-    "ACES_CONFIG",
-    "DISPLAYS",
-    "DISPLAY_DESCRIPTIONS",
-    "ENCODINGS",
-    "Encoding",
-    "HUE_PRESERVING_DISPLAYS",
-    "TONEMAPS",
-    "ToneMap",
-    "clip",
-    "decode",
-    "display_aces",
-    "display_agx",
-    "display_clip",
-    "display_linear",
-    "display_ocio",
-    "display_pbr_neutral",
-    "display_reinhard",
-    "dither",
-    "encode",
-    "exposure",
-    "fit_peak",
-    "gamma22_decode",
-    "gamma22_encode",
-    "get_encoding",
-    "list_displays",
-    "luminance",
-    "luminance_weights",
-    "quantize",
-    "srgb_decode",
-    "srgb_encode",
-    "to_display",
-    "tonemap",
-    "tonemap_agx",
-    "tonemap_pbr_neutral",
-    "tonemap_reinhard",
-]
+__all__ = [*_encodings.__all__, *_ocio.__all__, *_quantize.__all__, *_tonemap.__all__, *_transforms.__all__]

@@ -7,30 +7,15 @@ on first access (PEP 562), so loading a scene does not import numba.
 from importlib import import_module
 from typing import Any
 
-from .camera import Camera, OrthographicCamera, PerspectiveCamera, generate_rays, subpixel_offsets
-from .objects import Box, Mesh, Plane, SceneObject, Sphere, Transform, load_mesh, plane_axes
+from . import camera as _camera
+from . import objects as _objects
+from .camera import *  # noqa: F403
+from .objects import *  # noqa: F403
 
 _TRACE_NAMES = ("GBuffer", "Tracer", "trace")
-"""Names loaded from `trace` on first access."""
+"""Names loaded from `trace` on first access (its ``__all__``, which tests/test_layout.py compares)."""
 
-__all__ = [
-    "Box",
-    "Camera",
-    "GBuffer",
-    "Mesh",
-    "OrthographicCamera",
-    "PerspectiveCamera",
-    "Plane",
-    "SceneObject",
-    "Sphere",
-    "Tracer",
-    "Transform",
-    "generate_rays",
-    "load_mesh",
-    "plane_axes",
-    "subpixel_offsets",
-    "trace",
-]
+__all__ = [*_camera.__all__, *_objects.__all__, *_TRACE_NAMES]
 
 
 def __getattr__(name: str) -> Any:

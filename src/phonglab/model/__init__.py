@@ -1,32 +1,10 @@
 """The Phong model's value objects: lights, materials and the global light model (presets, GL limits)."""
 
-from .light_model import LIGHT_MODEL_PRESETS, LightModel
-from .lights import (
-    GL_SPOT_EXPONENT_MAX,
-    NO_CUTOFF,
-    AmbientLight,
-    DirectionalLight,
-    Light,
-    PointLight,
-    SpotLight,
-    gl_spot_factor,
-    light_from_gl,
-)
-from .materials import GL_MATERIALS, GL_SHININESS_MAX, Material
+from . import light_model as _light_model
+from . import lights as _lights
+from . import materials as _materials
+from .light_model import *  # noqa: F403
+from .lights import *  # noqa: F403
+from .materials import *  # noqa: F403
 
-__all__ = [
-    "AmbientLight",
-    "DirectionalLight",
-    "PointLight",
-    "SpotLight",
-    "Light",
-    "light_from_gl",
-    "gl_spot_factor",
-    "GL_SPOT_EXPONENT_MAX",
-    "NO_CUTOFF",
-    "Material",
-    "GL_SHININESS_MAX",
-    "GL_MATERIALS",
-    "LightModel",
-    "LIGHT_MODEL_PRESETS",
-]
+__all__ = [*_lights.__all__, *_materials.__all__, *_light_model.__all__]
