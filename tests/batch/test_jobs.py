@@ -1,4 +1,4 @@
-"""phonglab.batch.jobs: jobs files, sweeps, dotted keys, names, and errors that carry the file, key and value."""
+"""phonglab.batch.jobs: jobs files, sweeps, names, and errors that carry the file, key and value."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 import phonglab.errors
 from helpers.batch_sweep import SWEEP, TINY, write_toml
 from phonglab.batch import JobsError, load_jobs
-from phonglab.batch.jobs import format_key, parse_key, sanitise
+from phonglab.batch.jobs import sanitise
 from phonglab.errors import NO_VALUE, InputError
 
 
@@ -109,15 +109,6 @@ class TestNames:
         with pytest.raises(InputError) as info:
             sanitise({"a": 1})
         assert info.value.value == {"a": 1} and info.value.reason == "cannot write a dict in a file name"
-
-    def test_parse_and_format_keys(self):
-        assert parse_key("lights[0].diffuse") == ("lights", 0, "diffuse")
-        assert parse_key("camera.position[1]") == ("camera", "position", 1)
-        assert format_key(("objects", 2, "radius")) == "objects[2].radius"
-        for bad in ("", "a..b", "a.b()", "__import__('os')", "a[b]", "[0]", "a.b!r", "a b"):
-            with pytest.raises(InputError) as info:
-                parse_key(bad)
-            assert info.value.value == bad
 
     def test_string_values_are_sanitised_into_names(self):
         doc = {"scenes": ["default"], "set": TINY, "name": "{scene}-{render.model}",

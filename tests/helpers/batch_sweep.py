@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 from phonglab.batch import MANIFEST_NAME, Job, load_jobs, run
-from phonglab.batch.jobs import flatten_keys
+from phonglab.batch.keys import flatten_keys
 
 TINY = {"render": {"width": 32, "height": 24, "samples": 1}}
 SWEEP = {

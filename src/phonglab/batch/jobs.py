@@ -52,7 +52,7 @@ import itertools
 import json
 import os
 import re
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -61,8 +61,9 @@ from .._lookup import suggest
 from .._validate import as_flag
 from ..errors import NO_VALUE, InputError, JobsError
 from ..io.toml import read_toml
+from .keys import flatten_keys, format_key, lookup_key, parse_key
 
-__all__ = ["Job", "JobsError", "canonical_json", "flatten_keys", "format_key", "load_jobs", "parse_key", "sanitise"]
+__all__ = ["Job", "JobsError", "canonical_json", "load_jobs", "sanitise"]
 
 _TOP_KEYS = ("scenes", "name", "aovs", "set", "grid", "zip", "jobs")
 _ENTRY_KEYS = ("scene", "name", "set", "sweep")
@@ -70,8 +71,6 @@ _DEFAULT_TEMPLATE = "{scene}-{index}"
 _SPECIAL_FIELDS = ("scene", "index")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 _UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
-_KEY_SEGMENT = re.compile(r"([A-Za-z0-9_-]+)((?:\[\d+\])*)")
-_INDEX = re.compile(r"\[(\d+)\]")
 _MAX_NAME = 200
 """The longest job name, in characters."""
 
@@ -173,47 +172,6 @@ def builtin_folder() -> Path:
     from ..scene import DEFAULT_SCENE
 
     return DEFAULT_SCENE.resolve().parent
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Dotted keys
-
-
-def parse_key(text: str) -> tuple[str | int, ...]:
-    """Split a dotted key such as ``lights[0].diffuse`` into its path, ``("lights", 0, "diffuse")``.
-
-    Raises
-    ------
-    InputError
-        If ``text`` is not a dotted key (names of letters, digits, ``_`` and ``-``, each with optional
-        ``[i]`` indices).
-    """
-    path: list[str | int] = []
-    for segment in text.split("."):
-        match = _KEY_SEGMENT.fullmatch(segment)
-        if match is None:
-            raise InputError("not a dotted key such as materials.gold.shininess or lights[0].diffuse", value=text)
-        path.append(match.group(1))
-        path.extend(int(i) for i in _INDEX.findall(match.group(2)))
-    return tuple(path)
-
-
-def format_key(path: Sequence[str | int]) -> str:
-    """The dotted text of a key path: ``("lights", 0, "diffuse")`` → ``lights[0].diffuse``."""
-    text = ""
-    for segment in path:
-        text += f"[{segment}]" if isinstance(segment, int) else (f".{segment}" if text else segment)
-    return text
-
-
-def flatten_keys(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
-    """Yield (dotted key, value) for the leaves of nested tables (TOML dotted keys nest)."""
-    for key, value in table.items():
-        dotted = f"{prefix}.{key}" if prefix else key
-        if isinstance(value, Mapping):
-            yield from flatten_keys(value, dotted)
-        else:
-            yield dotted, value
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -368,18 +326,6 @@ def _apply(reader: _Reader, scene: _SceneFile, doc: dict[str, Any], change: _Cha
             node = node[segment]
 
 
-def _lookup(doc: Any, path: tuple[str | int, ...]) -> Any:
-    node = doc
-    for segment in path:
-        if isinstance(segment, int):
-            if not isinstance(node, list) or not 0 <= segment < len(node):
-                raise KeyError(segment)
-        elif not isinstance(node, dict) or segment not in node:
-            raise KeyError(segment)
-        node = node[segment]
-    return node
-
-
 # ---------------------------------------------------------------------------------------------------------
 # Sweeps
 
@@ -491,7 +437,7 @@ def _field_text(reader: _Reader, base: _Base, part: tuple[str, Any], doc: dict[s
         return str(index).zfill(width)
     field = f"{{{format_key(part[1])}}}"
     try:
-        value = _lookup(doc, part[1])
+        value = lookup_key(doc, part[1])
     except KeyError:
         raise reader.error(base.template.where, f"{field}: job {index} (scene {base.scene.ref!r}) has no "
                            "such key") from None

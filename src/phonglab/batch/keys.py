@@ -1,0 +1,74 @@
+"""Dotted keys into scene documents: ``lights[0].diffuse`` ↔ ``("lights", 0, "diffuse")``, and the lookups.
+
+A key is names of letters, digits, ``_`` and ``-`` joined by ``.``, each with optional ``[i]`` array indices;
+jobs files use such keys for overrides, sweeps and name-template fields.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["flatten_keys", "format_key", "lookup_key", "parse_key"]
+
+_KEY_SEGMENT = re.compile(r"([A-Za-z0-9_-]+)((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+def parse_key(text: str) -> tuple[str | int, ...]:
+    """Split a dotted key such as ``lights[0].diffuse`` into its path, ``("lights", 0, "diffuse")``.
+
+    Raises
+    ------
+    InputError
+        If ``text`` is not a dotted key (names of letters, digits, ``_`` and ``-``, each with optional
+        ``[i]`` indices).
+    """
+    path: list[str | int] = []
+    for segment in text.split("."):
+        match = _KEY_SEGMENT.fullmatch(segment)
+        if match is None:
+            raise InputError("not a dotted key such as materials.gold.shininess or lights[0].diffuse", value=text)
+        path.append(match.group(1))
+        path.extend(int(i) for i in _INDEX.findall(match.group(2)))
+    return tuple(path)
+
+
+def format_key(path: Sequence[str | int]) -> str:
+    """The dotted text of a key path: ``("lights", 0, "diffuse")`` → ``lights[0].diffuse``."""
+    text = ""
+    for segment in path:
+        text += f"[{segment}]" if isinstance(segment, int) else (f".{segment}" if text else segment)
+    return text
+
+
+def flatten_keys(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """Yield (dotted key, value) for the leaves of nested tables (TOML dotted keys nest)."""
+    for key, value in table.items():
+        dotted = f"{prefix}.{key}" if prefix else key
+        if isinstance(value, Mapping):
+            yield from flatten_keys(value, dotted)
+        else:
+            yield dotted, value
+
+
+def lookup_key(doc: Any, path: tuple[str | int, ...]) -> Any:
+    """The value at key ``path`` of a document of nested dicts and lists.
+
+    Raises
+    ------
+    KeyError
+        With the first segment of ``path`` that ``doc`` does not have.
+    """
+    node = doc
+    for segment in path:
+        if isinstance(segment, int):
+            if not isinstance(node, list) or not 0 <= segment < len(node):
+                raise KeyError(segment)
+        elif not isinstance(node, dict) or segment not in node:
+            raise KeyError(segment)
+        node = node[segment]
+    return node
