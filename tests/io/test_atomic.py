@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from phonglab.io.atomic import atomic_output, atomic_write
+from phonglab.io.atomic import atomic_output, atomic_write, remove_stale_temporaries, temporary_prefix
 
 
 def _listing(directory: Path) -> list[str]:
@@ -115,3 +119,109 @@ class TestAtomicWrite:
             atomic_write(destination, writer)
         assert destination.read_bytes() == b"\x00keep\xff"
         assert _listing(tmp_path) == ["f.txt"]
+
+
+def _hold_temporary(destination: Path, ready: Path) -> subprocess.Popen:
+    """A process that opens an atomic write of ``destination`` and stops inside it (until killed)."""
+    code = ("import sys, time; from pathlib import Path; from phonglab.io.atomic import atomic_output\n"
+            "with atomic_output(sys.argv[1]) as tmp:\n"
+            "    tmp.write_bytes(b'partial'); Path(sys.argv[2]).write_text(tmp.name); time.sleep(600)\n")
+    process = subprocess.Popen([sys.executable, "-c", code, str(destination), str(ready)])
+    for _ in range(600):
+        if ready.exists() and ready.read_text():
+            return process
+        time.sleep(0.05)
+    process.kill()
+    raise AssertionError("the writer did not start")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="no flock: stale temporaries are kept")
+class TestStaleTemporaries:
+    def test_sigkilled_write_leaves_a_temporary_the_next_write_removes(self, tmp_path):
+        destination = tmp_path / "default.exr"
+        writer = _hold_temporary(destination, tmp_path / "ready")
+        writer.kill()  # SIGKILL: no cleanup runs in the writer
+        writer.wait(10)
+        left = tmp_path / (tmp_path / "ready").read_text()
+        assert left.exists() and left.name.startswith(".default.exr.tmp-")
+        atomic_write(destination, lambda tmp: tmp.write_bytes(b"complete"))
+        assert not left.exists()
+        assert _listing(tmp_path) == ["default.exr", "ready"]
+
+    def test_running_write_of_the_same_file_is_left_alone(self, tmp_path):
+        destination = tmp_path / "default.exr"
+        writer = _hold_temporary(destination, tmp_path / "ready")
+        try:
+            live = tmp_path / (tmp_path / "ready").read_text()
+            assert remove_stale_temporaries(destination) == []
+            atomic_write(destination, lambda tmp: tmp.write_bytes(b"complete"))
+            assert live.read_bytes() == b"partial"
+        finally:
+            writer.kill()
+            writer.wait(10)
+
+    def test_only_temporaries_of_that_name_are_removed(self, tmp_path):
+        mine = tmp_path / ".a.exr.tmp-abcd1234"
+        others = [tmp_path / ".a.exr.tmp-abcd1234.tmp-zzzzzzzz", tmp_path / ".b.exr.tmp-abcd1234",
+                  tmp_path / ".a.exr.tmp-short", tmp_path / "a.exr.tmp-abcd1234"]
+        for path in (mine, *others):
+            path.write_bytes(b"left over")
+        assert remove_stale_temporaries(tmp_path / "a.exr") == [mine]
+        assert all(path.exists() for path in others)
+
+    def test_symlink_named_like_a_temporary_is_not_followed(self, tmp_path):
+        target = tmp_path / "keep.txt"
+        target.write_text("keep")
+        (tmp_path / ".a.exr.tmp-abcd1234").symlink_to(target)
+        assert remove_stale_temporaries(tmp_path / "a.exr") == []
+        assert target.read_text() == "keep"
+
+
+class TestTemporaryNames:
+    def test_name_of_240_letters_writes(self, tmp_path):
+        # ".NAME.tmp-XXXXXXXX" would be 254 + 4 bytes: over the 255-byte limit of a file name
+        name = "a" * 240 + ".exr"
+        atomic_write(tmp_path / name, lambda tmp: tmp.write_bytes(b"complete"))
+        assert _listing(tmp_path) == [name]
+
+    def test_long_name_prefix_fits_and_is_the_same_each_time(self):
+        name = "é" * 200 + ".png"
+        prefix = temporary_prefix(name)
+        assert len(os.fsencode(prefix)) + 8 <= 255
+        assert prefix == temporary_prefix(name) != temporary_prefix("é" * 201 + ".png")
+
+    def test_short_name_prefix_keeps_the_name(self):
+        assert temporary_prefix("default.exr") == ".default.exr.tmp-"
+
+    def test_atomic_writer_inside_an_atomic_write_writes_the_outer_temporary(self, tmp_path):
+        destination = tmp_path / "x.bin"
+        with atomic_output(destination) as outer:
+            atomic_write(outer, lambda inner: inner.write_bytes(b"nested"))
+            assert _listing(tmp_path) == [outer.name]
+        assert destination.read_bytes() == b"nested"
+        assert _listing(tmp_path) == ["x.bin"]
+
+
+class TestErrorsNameTheDestination:
+    def test_full_disk_in_the_writer_is_about_the_destination(self, tmp_path):
+        def full(tmp: Path) -> None:
+            tmp.write_bytes(b"part")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        with pytest.raises(OSError) as info:
+            atomic_write(tmp_path / "a.png", full)
+        assert (info.value.errno, info.value.filename) == (errno.ENOSPC, str(tmp_path / "a.png"))
+        assert _listing(tmp_path) == []
+
+    def test_library_message_naming_the_temporary_names_the_destination(self, tmp_path):
+        def failing(tmp: Path) -> None:
+            raise OSError(errno.EIO, f'cannot write "{tmp}"')
+
+        with pytest.raises(OSError) as info:
+            atomic_write(tmp_path / "a.exr", failing)
+        assert info.value.strerror == f'cannot write "{tmp_path / "a.exr"}"'
+
+    def test_missing_folder_names_the_destination(self, tmp_path):
+        with pytest.raises(FileNotFoundError) as info:
+            atomic_write(tmp_path / "missing" / "a.txt", lambda tmp: None)
+        assert info.value.filename == str(tmp_path / "missing" / "a.txt")

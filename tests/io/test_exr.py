@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import struct
 import subprocess
 
 import numpy as np
 import OpenEXR
 import pytest
 
+from helpers import exr_bytes
+from phonglab.errors import InputError
 from phonglab.io.exr import COMPRESSIONS, REC709_D65_CHROMATICITIES, read_exr, write_exr
 
 EXRHEADER = shutil.which("exrheader") or (
@@ -266,6 +270,99 @@ class TestReadExr:
         OpenEXR.File({"type": OpenEXR.scanlineimage}, {"Y": np.ones((2, 2), np.float32)}).write(str(path))
         with pytest.raises(ValueError, match=r"luma\.exr: EXR has no R, G, B channels \(channels: Y\)"):
             read_exr(path)
+
+
+def _first_chunk(data: bytes) -> int:
+    """The file offset of the first chunk (the first entry of the first part's offset table)."""
+    parsed = exr_bytes.parse(data)
+    return struct.unpack_from("<Q", data, len(data) - len(parsed.rest))[0]
+
+
+class TestReadExrHostileFiles:
+    """Corrupt and odd files: one-line errors naming the file, nothing printed by the OpenEXR library."""
+
+    def test_truncated_file_is_bad_input_without_library_output(self, tmp_path, rgb, capfd):
+        path = write_exr(tmp_path / "t.exr", rgb, compression="none")
+        path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
+        with pytest.raises(InputError, match=r"t\.exr: cannot read EXR") as info:
+            read_exr(path)
+        assert "\n" not in str(info.value)
+        assert capfd.readouterr().err == ""
+
+    def test_bad_part_index_in_a_chunk(self, tmp_path, rgb, capfd):
+        path = write_exr(tmp_path / "p.exr", rgb, layers={"Z": (rgb[..., 0], None)}, parts=True)
+        data = bytearray(path.read_bytes())
+        at = _first_chunk(bytes(data))
+        data[at: at + 4] = struct.pack("<i", 7)  # the part number a multi-part chunk starts with
+        path.write_bytes(bytes(data))
+        # OpenEXR prints the corrupt leader on stderr and returns the other part's channels alone
+        with pytest.raises(InputError, match=r"p\.exr: cannot read EXR \(EXR_ERR_BAD_CHUNK_LEADER: .*part says 7"):
+            read_exr(path)
+        assert capfd.readouterr().err == ""
+
+    def test_missing_channel_in_the_header(self, tmp_path, rgb, capfd):
+        path = write_exr(tmp_path / "g.exr", rgb, compression="none")
+        parsed = exr_bytes.parse(path.read_bytes())
+        channels = parsed.attribute("channels")
+        channels.value = exr_bytes.chlist([c for c in exr_bytes.channels_of(channels.value) if c[0] != "G"])
+        path.write_bytes(parsed.to_bytes())
+        with pytest.raises(InputError, match=r"g\.exr: (cannot read EXR|EXR has no G channel)"):
+            read_exr(path)
+        assert capfd.readouterr().err == ""
+
+    def test_huge_data_window_is_refused_from_the_header(self, tmp_path, rgb):
+        path = write_exr(tmp_path / "h.exr", rgb)
+        parsed = exr_bytes.parse(path.read_bytes())
+        parsed.attribute("dataWindow").value = exr_bytes.box2i(0, 0, 99_999, 99_999)
+        path.write_bytes(parsed.to_bytes())
+        # 10^10 pixels × 3 channels × 4 bytes = 111.8 GiB; refused before decoding, not a MemoryError
+        with pytest.raises(InputError, match=r"h\.exr: dataWindow: decoding it needs 111\.8 GiB") as info:
+            read_exr(path)
+        assert info.value.key == "dataWindow"
+
+    def test_dev_zero(self):
+        with pytest.raises(InputError, match=r"^/dev/zero: not a regular file \(a character device\)"):
+            read_exr("/dev/zero")
+
+    def test_fifo_does_not_block(self, tmp_path):
+        os.mkfifo(tmp_path / "f.exr")
+        with pytest.raises(InputError, match=r"f\.exr: not a regular file \(a FIFO\)"):
+            read_exr(tmp_path / "f.exr")
+
+
+class TestWriteExrFullDisk:
+    def test_full_disk_is_an_os_error_about_the_file_and_leaves_nothing(self, tmp_path, rgb, monkeypatch):
+        class FullDisk:
+            def write(self, name: str) -> None:  # as OpenEXR fails on a full disk, part of the file written
+                with open(name, "wb") as stream:
+                    stream.write(b"v/1\x01partial")
+                raise RuntimeError(f'Failed to write pixel data to image file "{name}". No space left on device.')
+
+        monkeypatch.setattr("phonglab.io.exr._exr_file", lambda *args: FullDisk())
+        (tmp_path / "a.exr").write_bytes(b"old")
+        with pytest.raises(OSError) as info:
+            write_exr(tmp_path / "a.exr", rgb)
+        assert info.value.filename == str(tmp_path / "a.exr")
+        assert info.value.strerror == ("cannot write the EXR file (Failed to write pixel data to image file "
+                                       f'"{tmp_path / "a.exr"}". No space left on device.)')
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["a.exr"]
+        assert (tmp_path / "a.exr").read_bytes() == b"old"
+
+    def test_on_a_full_tmpfs(self, tmp_path, rgb):
+        folder = tmp_path / "small"
+        folder.mkdir()
+        mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(folder)],
+                                 capture_output=True, check=False).returncode == 0
+        if not mounted:
+            pytest.skip("cannot mount a tmpfs here (needs root in a namespace that allows it)")
+        try:
+            big = np.random.default_rng(1).random((64, 64, 3)).astype(np.float32)
+            with pytest.raises(OSError, match="No space left on device") as info:
+                write_exr(folder / "a.exr", big, compression="none")
+            assert info.value.filename == str(folder / "a.exr")
+            assert list(folder.iterdir()) == []
+        finally:
+            subprocess.run(["umount", str(folder)], check=True)
 
 
 @pytest.mark.skipif(EXRHEADER is None, reason="exrheader (openexr-tools) is not installed")

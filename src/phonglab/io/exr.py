@@ -30,16 +30,22 @@ back to :func:`write_exr`.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
+import sys
+import tempfile
 import warnings
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Collection, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 import OpenEXR
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from .atomic import atomic_output
+from .files import check_regular
 
 __all__ = [
     "COMPRESSIONS",
@@ -286,6 +292,9 @@ def write_exr(
         reserved, or a layer is malformed or collides with another channel.
     TypeError
         If ``rgb`` is not floating point or an attribute is not a str.
+    OSError
+        If the file cannot be written (a full disk): about ``path``, with the
+        OpenEXR library's reason; nothing is left behind.
     """
     pixels = _check_rgb(rgb)
     header: dict[str, object] = {
@@ -313,7 +322,10 @@ def write_exr(
             )
     exr = _exr_file(header, channels, parts)
     with atomic_output(path) as tmp:
-        exr.write(str(tmp))
+        try:
+            exr.write(str(tmp))
+        except RuntimeError as error:  # OpenEXR's report of a failed write (a full disk)
+            raise OSError(errno.EIO, f"cannot write the EXR file ({' '.join(str(error).split())})") from error
     return Path(path)
 
 
@@ -393,28 +405,96 @@ def read_exr(
 
     Raises
     ------
-    ValueError
-        If the file is missing, is not an OpenEXR file, cannot be decoded or
-        lacks any of the R, G, B channels, or holds a bare channel and a layer
-        of the same name. The one-line message names the file.
+    InputError
+        If the file is missing, is not a regular file (a FIFO, ``/dev/zero``),
+        is not an OpenEXR file, cannot be decoded (truncated, a corrupt chunk
+        or part index: the OpenEXR library's own message, which it would print
+        on stderr, becomes the reason), would decode to more than half this
+        machine's memory (checked on the headers, before decoding), lacks any
+        of the R, G, B channels, or holds a bare channel and a layer of the
+        same name. The one-line message names the file.
     """
     source = os.fspath(path)
-    if not os.path.isfile(source):
-        raise ValueError(f"{source}: no such EXR file")
+    check_regular(source, "EXR", InputError)
     if not OpenEXR.isOpenExrFile(source):
-        raise ValueError(f"{source}: not an OpenEXR file")
-    try:
-        exr = OpenEXR.File(source, separate_channels=True)
-        header = dict(exr.header())
-        pixels = {name: channel.pixels for part in exr.parts for name, channel in part.channels.items()}
-    except Exception as error:  # OpenEXR raises bare RuntimeError/Exception on corrupt data
-        detail = " ".join(str(error).split())
-        raise ValueError(f"{source}: cannot read EXR ({detail})") from error
+        raise InputError("not an OpenEXR file", source=source)
+    with _library_messages() as messages:
+        try:
+            _check_decoded_size(source, OpenEXR.File(source, header_only=True))
+            exr = OpenEXR.File(source, separate_channels=True)
+            header = dict(exr.header())
+            pixels = {name: channel.pixels for part in exr.parts for name, channel in part.channels.items()}
+        except InputError:
+            raise
+        except Exception as error:  # OpenEXR raises bare RuntimeError/Exception on corrupt data
+            messages.append(str(error))
+    if messages:  # the C core reports corrupt chunks on stderr and may then return the other parts' channels
+        raise InputError(f"cannot read EXR ({_library_detail(source, messages)})", source=source)
     missing = [c for c in _RGB if c not in pixels]
     if missing:
-        raise ValueError(
-            f"{source}: EXR has no {', '.join(missing)} channel"
-            f"{'s' if len(missing) > 1 else ''} (channels: {', '.join(sorted(pixels)) or 'none'})"
+        raise InputError(
+            f"EXR has no {', '.join(missing)} channel"
+            f"{'s' if len(missing) > 1 else ''} (channels: {', '.join(sorted(pixels)) or 'none'})",
+            source=source,
         )
     rgb = np.stack([pixels[c] for c in _RGB], axis=-1).astype(np.float32)
     return rgb, header, _group_layers(source, pixels)
+
+
+def _physical_memory() -> int | None:
+    """Return the physical memory of the machine in bytes, where the OS says."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _check_decoded_size(source: str, exr: OpenEXR.File) -> None:
+    """Refuse a file whose parts would decode to more than half this machine's memory.
+
+    Reads only the headers (``exr`` opened with ``header_only=True``); counts 4 bytes per sample, the size of
+    a float or uint channel and of a half channel once promoted to float32. A data window of 100000 × 100000
+    pixels (a few hundred bytes of header) would otherwise end in a MemoryError, or worse.
+    """
+    budget = _physical_memory()
+    total = 0
+    for part in exr.parts:
+        header = part.header
+        (x_min, y_min), (x_max, y_max) = (tuple(int(v) for v in corner) for corner in header["dataWindow"])
+        width, height = x_max - x_min + 1, y_max - y_min + 1
+        if width < 1 or height < 1:
+            raise InputError(f"dataWindow {width} × {height} pixels is empty", key="dataWindow", source=source)
+        total += width * height * len(header.get("channels", ())) * 4
+    if budget is not None and total > budget // 2:
+        raise InputError(f"decoding it needs {total / 2**30:.1f} GiB, more than half this machine's memory "
+                         f"({budget / 2**30:.1f} GiB)", key="dataWindow", source=source)
+
+
+@contextlib.contextmanager
+def _library_messages() -> Iterator[list[str]]:
+    """Collect the lines OpenEXR's C core prints on file descriptor 2 during the block, instead of showing them.
+
+    Yields the list the lines are added to when the block ends (the block may add its own).
+    """
+    messages: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield messages
+            finally:
+                os.dup2(saved, 2)
+                sink.seek(0)
+                printed = sink.read().decode("utf-8", errors="replace").splitlines()
+                messages[:0] = [line.strip() for line in printed if line.strip()]
+    finally:
+        os.close(saved)
+
+
+def _library_detail(source: str, messages: Sequence[str]) -> str:
+    """The first library message, on one line, without the file name it starts with."""
+    detail = " ".join(messages[0].split()).removeprefix(f"{source}: ")
+    code, closing, rest = detail.partition(") ")
+    return f"{code[1:]}: {rest}" if detail.startswith("(EXR_ERR_") and closing else detail
