@@ -224,38 +224,8 @@ def display_reinhard(
     return _tone_mapped("reinhard", rgb, ev, working_space, encoding, {"white": white})
 
 
-def display_pbr_neutral(
-    rgb: ArrayLike,
-    ev: float = 0.0,
-    *,
-    working_space: Space = DEFAULT_WORKING_SPACE,
-    encoding: str = "srgb",
-) -> NDArray[np.floating]:
-    """Khronos PBR Neutral after exposure, then encode.
-
-    See :func:`phonglab.tonemap.tonemap_pbr_neutral`; arguments and result as
-    :func:`display_clip`.
-    """
-    return _tone_mapped("pbr-neutral", rgb, ev, working_space, encoding, {})
-
-
-def display_agx(
-    rgb: ArrayLike,
-    ev: float = 0.0,
-    *,
-    working_space: Space = DEFAULT_WORKING_SPACE,
-    encoding: str = "srgb",
-) -> NDArray[np.floating]:
-    """The AgX base transform (three.js ``AgXToneMapping``) after exposure, then encode.
-
-    See :func:`phonglab.tonemap.tonemap_agx`; arguments and result as
-    :func:`display_clip`.
-    """
-    return _tone_mapped("agx", rgb, ev, working_space, encoding, {})
-
-
 def _tone_curve_display(method: str) -> Callable[..., NDArray[np.floating]]:
-    """Make the display for tone curve ``method`` of :data:`phonglab.tonemap.TONEMAPS`."""
+    """Make the display for tone curve ``method`` of :data:`phonglab.display.tonemap.TONEMAPS`."""
 
     def display(
         rgb: ArrayLike,
@@ -269,10 +239,19 @@ def _tone_curve_display(method: str) -> Callable[..., NDArray[np.floating]]:
 
     display.__name__ = f"display_{method.replace('-', '_')}"
     display.__doc__ = (
-        f"Exposure, tone curve {method!r} of phonglab.tonemap (keyword parameters "
-        "passed to it), clamp, encode; arguments and result as display_clip."
+        f"Exposure, tone curve {method!r} ({TONEMAPS[method].description}), into [0, 1], encode.\n\n"
+        "Keyword parameters go to the curve (phonglab.display.tonemap.tonemap); the other arguments and the "
+        "result are as display_clip's."
     )
     return display
+
+
+#: Khronos PBR Neutral after exposure, then encode (:func:`phonglab.display.tonemap.tonemap_pbr_neutral`).
+display_pbr_neutral = _tone_curve_display("pbr-neutral")
+
+#: The AgX base transform (three.js ``AgXToneMapping``) after exposure, then encode
+#: (:func:`phonglab.display.tonemap.tonemap_agx`).
+display_agx = _tone_curve_display("agx")
 
 
 def display_ocio(
