@@ -331,29 +331,38 @@ class ToneMap:
     hue_preserving: bool
 
 
-#: colour-hdri operator suffixes: (registry name, whether it takes ``colourspace``,
-#: whether it scales RGB by a luminance ratio, description).
-_COLOUR_HDRI = {
-    "Reinhard2004": ("reinhard2004", True, False,
-                     "colour-hdri Reinhard and Devlin 2004 photoreceptor model, per channel, image-global"),
-    "filmic": ("filmic", False, False,
-               "colour-hdri filmic curve (Hable 2010, Uncharted 2), per channel"),
-    "Schlick1994": ("schlick1994", True, True,
-                    "colour-hdri Schlick 1994 rational mapping of luminance, image-global"),
-    "Tumblin1999": ("tumblin1999", True, True,
-                    "colour-hdri Tumblin, Hodgins and Guenter 1999 brightness-preserving mapping, image-global"),
-    "simple": ("simple", False, False, "colour-hdri x / (1 + x) per channel"),
-    "normalisation": ("normalisation", True, True,
-                      "colour-hdri division by the image's maximum luminance"),
-    "logarithmic": ("logarithmic", True, True,
-                    "colour-hdri logarithmic mapping of luminance, image-global"),
-    "exponential": ("exponential", True, True,
-                    "colour-hdri exponential mapping of luminance about its log-average"),
-    "logarithmic_mapping": ("logarithmic-mapping", True, True,
-                            "colour-hdri Schlick 1994 logarithmic mapping, image-global"),
-    "exponentiation_mapping": ("exponentiation-mapping", True, True,
-                               "colour-hdri Schlick 1994 exponentiation mapping, image-global"),
+#: colour-hdri's operators that map each channel on its own: ``tonemapping_operator_<suffix>`` → one line. The
+#: registry name of each is its suffix in lower case, ``-`` for ``_``.
+_COLOUR_HDRI_PER_CHANNEL = {
+    "Reinhard2004": "colour-hdri Reinhard and Devlin 2004 photoreceptor model, per channel, image-global",
+    "filmic": "colour-hdri filmic curve (Hable 2010, Uncharted 2), per channel",
+    "simple": "colour-hdri x / (1 + x) per channel",
 }
+
+#: colour-hdri's operators that scale RGB by a ratio of luminances (hue-preserving), as above.
+_COLOUR_HDRI_LUMINANCE = {
+    "Schlick1994": "colour-hdri Schlick 1994 rational mapping of luminance, image-global",
+    "Tumblin1999": "colour-hdri Tumblin, Hodgins and Guenter 1999 brightness-preserving mapping, image-global",
+    "normalisation": "colour-hdri division by the image's maximum luminance",
+    "logarithmic": "colour-hdri logarithmic mapping of luminance, image-global",
+    "exponential": "colour-hdri exponential mapping of luminance about its log-average",
+    "logarithmic_mapping": "colour-hdri Schlick 1994 logarithmic mapping, image-global",
+    "exponentiation_mapping": "colour-hdri Schlick 1994 exponentiation mapping, image-global",
+}
+
+#: The colour-hdri operators without a ``colourspace`` argument.
+_COLOUR_HDRI_WITHOUT_SPACE = frozenset({"filmic", "simple"})
+
+
+def _colour_hdri_tonemaps() -> dict[str, ToneMap]:
+    """The registry entries of the colour-hdri operators, per-channel ones first."""
+    return {
+        suffix.lower().replace("_", "-"): ToneMap(
+            _colour_hdri_operator(suffix, suffix not in _COLOUR_HDRI_WITHOUT_SPACE), description,
+            suffix in _COLOUR_HDRI_LUMINANCE)
+        for suffix, description in (_COLOUR_HDRI_PER_CHANNEL | _COLOUR_HDRI_LUMINANCE).items()
+    }
+
 
 #: Tone curves by name.
 TONEMAPS: dict[str, ToneMap] = {
@@ -372,10 +381,7 @@ TONEMAPS: dict[str, ToneMap] = {
         "AgX base transform (three.js AgXToneMapping: Rec.2020 inset, log2 sigmoid, outset)",
         False,
     ),
-    **{
-        name: ToneMap(_colour_hdri_operator(suffix, takes), description, ratio)
-        for suffix, (name, takes, ratio, description) in _COLOUR_HDRI.items()
-    },
+    **_colour_hdri_tonemaps(),
 }
 
 
