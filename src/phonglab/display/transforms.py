@@ -205,10 +205,8 @@ def display_reinhard(
 
     Parameters
     ----------
-    rgb : array_like, shape (..., 3)
-        Scene-linear RGB, 1.0 = unit intensity.
-    ev : float, optional
-        Exposure in stops. Default 0.
+    rgb, ev
+        As :func:`display_clip`: scene-linear RGB of shape (..., 3), exposure in stops.
     white : float, optional
         Luminance (after exposure) mapped to white; default the image's
         largest luminance, at least 1. See :func:`phonglab.tonemap.tonemap_reinhard`.
