@@ -8,8 +8,8 @@ series) into ``--out`` (default ``bench-results/``).
 Sections
 --------
 peer
-    One 1920×1080 float32 G-buffer (P, N) and 8 point and spot lights (`bench_shade.make_gbuffer`,
-    `bench_shade.make_lights`), shaded with the slide model by: Mesa llvmpipe running a per-pixel GLSL
+    One 1920×1080 float32 G-buffer (P, N) and 8 point and spot lights (`_bench_setup.make_gbuffer`,
+    `_bench_setup.make_lights`), shaded with the slide model by: Mesa llvmpipe running a per-pixel GLSL
     fragment shader through OSMesa (float textures in, float framebuffer out, ``LP_NUM_THREADS`` threads);
     phonglab ``shade()`` in RGB and, where `phonglab.spectra` exists, with spectral weights; and a naive numpy
     implementation. Runs are interleaved (one of each per round) so background load hits all alike; medians
@@ -178,17 +178,16 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 def scene_objects(count: int):
     """The benchmark's lights, material and model (the slide model with a little global ambient)."""
-    from bench_shade import make_lights
-    from phonglab import LightModel, Material
+    from _bench_setup import MATERIAL, make_lights
+    from phonglab import LightModel
 
-    material = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.6, 0.5, 0.4), specular=(0.5, 0.5, 0.5), shininess=32)
-    return make_lights(count), material, LightModel.slides(global_ambient=GLOBAL_AMBIENT)
+    return make_lights(count), MATERIAL, LightModel.slides(global_ambient=GLOBAL_AMBIENT)
 
 
 def gbuffer(width: int, height: int):
     import numpy as np
 
-    from bench_shade import make_gbuffer
+    from _bench_setup import make_gbuffer
 
     return make_gbuffer(width, height, np.float32)
 

@@ -7,7 +7,6 @@ that compiles the kernels, and the time spent in each stage of one run.
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import pstats
 import statistics
@@ -15,6 +14,7 @@ import time
 
 import trimesh
 
+from _bench_setup import frame_parser
 from phonglab.render import render
 from phonglab.scene.load import scene_from_dict
 
@@ -48,11 +48,9 @@ def bench_scene(width: int, height: int, samples: int, mesh_path: str) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = frame_parser(__doc__.splitlines()[0], lights=False)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--samples", type=int, default=1)
-    parser.add_argument("--width", type=int, default=1920)
-    parser.add_argument("--height", type=int, default=1080)
     parser.add_argument("--profile", action="store_true", help="print the ten most expensive calls of one run")
     args = parser.parse_args()
     import tempfile

@@ -10,7 +10,6 @@ evaluates shade() once per wavelength and integrates afterwards, on a smaller bu
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
@@ -21,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import phonglab.spectra.upsampling as upsampling
 import phonglab.spectra.weights as spectral_terms
-from bench_shade import make_gbuffer, make_lights
+from _bench_setup import MATERIAL, frame_parser, make_gbuffer, make_lights, median_time
 from phonglab import LightModel, Material, shade
 from phonglab.shading.weights import ShadingWeights
 from phonglab.spectra import (
@@ -49,15 +48,6 @@ def spectral_scene(lights, grid):
     return scene
 
 
-def timed(function, repeats):
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
 def brute_force(points, normals, lights, material, model, colorimetry):
     """shade() per wavelength with scalar weights, then integrated (the tests' reference)."""
     inputs = spectral_inputs(lights, material, colorimetry=colorimetry)
@@ -80,10 +70,7 @@ def brute_force(points, normals, lights, material, model, colorimetry):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--width", type=int, default=1920)
-    parser.add_argument("--height", type=int, default=1080)
-    parser.add_argument("--lights", type=int, default=8)
+    parser = frame_parser(__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--brute-pixels", type=int, default=256 * 256)
     parser.add_argument("--wavelengths", type=int, default=81, help="brute-force grid size (81: 380–780 nm at 5 nm)")
@@ -91,7 +78,7 @@ def main() -> None:
     points, normals = make_gbuffer(args.width, args.height, np.float32)
     lights = make_lights(args.lights)
     model = LightModel.slides()
-    rgb_material = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.6, 0.5, 0.4), specular=(0.5, 0.5, 0.5), shininess=32)
+    rgb_material = MATERIAL
     grid = SpectralGrid()
     colorimetry = Colorimetry(grid)
     material = SpectralMaterial(ambient=reflectance("BabelColor Average/neutral 3.5 (1.05 D)", grid),
@@ -109,10 +96,11 @@ def main() -> None:
     rgb_frame(), spectral_frame()  # compile / warm up
     rgb_times, spectral_times = [], []
     for _ in range(args.repeats):  # interleaved, so both see the same machine state
-        rgb_times.append(timed(rgb_frame, 1))
-        spectral_times.append(timed(spectral_frame, 1))
+        rgb_times.append(median_time(rgb_frame, 1))
+        spectral_times.append(median_time(spectral_frame, 1))
     rgb, spectral = statistics.median(rgb_times), statistics.median(spectral_times)
-    weights_time = timed(lambda: spectral_inputs(scene, material, colorimetry=colorimetry, model=model), args.repeats)
+    weights_time = median_time(lambda: spectral_inputs(scene, material, colorimetry=colorimetry, model=model),
+                               args.repeats)
     print(f"{args.width}x{args.height} float32, {args.lights} lights, {len(grid)} wavelengths, "
           f"median of {args.repeats}:")
     print(f"  RGB weights      {rgb * 1e3:8.1f} ms")
@@ -124,7 +112,8 @@ def main() -> None:
     start = time.perf_counter()
     spectral_inputs(lights, rgb_material, colorimetry=colorimetry, model=model)
     cold = time.perf_counter() - start
-    warm = timed(lambda: spectral_inputs(lights, rgb_material, colorimetry=colorimetry, model=model), args.repeats)
+    warm = median_time(lambda: spectral_inputs(lights, rgb_material, colorimetry=colorimetry, model=model),
+                       args.repeats)
     print(f"  RGB scene upsampled with Jakob 2019: {cold * 1e3:.0f} ms cold (one solve per distinct colour), "
           f"{warm * 1e3:.2f} ms cached")
 
@@ -142,9 +131,9 @@ def main() -> None:
         return shade(small_points, small_normals, inputs.lights, inputs.material, model, weights=inputs.weights)
 
     factorised_small()
-    fast = timed(factorised_small, args.repeats)
+    fast = median_time(factorised_small, args.repeats)
     reference = brute_force(small_points, small_normals, brute_scene, brute_material, model, brute_colorimetry)
-    slow = timed(lambda: brute_force(small_points, small_normals, brute_scene, brute_material, model,
+    slow = median_time(lambda: brute_force(small_points, small_normals, brute_scene, brute_material, model,
                                      brute_colorimetry), 3)
     error = np.abs(factorised_small() - reference).max() / np.abs(reference).max()
     print(f"{side}x{side} float32, {len(brute_grid)} wavelengths: factorised {fast * 1e3:.1f} ms, brute force "

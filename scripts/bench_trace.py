@@ -8,11 +8,10 @@ Usage: ``python scripts/bench_trace.py [--runs N]``. Prints the median wall time
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import trimesh
 
+from _bench_setup import median_time
 from phonglab.geometry.camera import PerspectiveCamera, generate_rays
 from phonglab.geometry.objects import Mesh, Plane, Sphere, Transform
 from phonglab.geometry.trace import Tracer, trace
@@ -30,15 +29,6 @@ def bench_scene() -> list:
         Sphere((0.0, 1.6, -1.5), 0.5, material_id=3),
         Plane((0.0, -1.0, 0.0), (0.0, 1.0, 0.0), material_id=4),
     ]
-
-
-def median_time(function, runs: int) -> float:
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:
