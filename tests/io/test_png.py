@@ -292,6 +292,39 @@ class TestEncoderAndTags:
         finally:
             image.close()
 
+    @pytest.mark.parametrize(
+        ("interop_id", "cicp", "gama", "oiio_space"),
+        [("srgb_rec709_display", (1, 13, 0, 1), 45455, "srgb_rec709_scene"),
+         ("srgb_p3d65_display", (12, 13, 0, 1), 45455, "srgb_p3d65_scene"),
+         ("g24_rec709_display", (1, 1, 0, 1), 41667, "g24_rec709_display"),
+         ("g26_p3d65_display", (12, 17, 0, 1), 38462, "g26_p3d65_display"),
+         ("pq_rec2020_display", (9, 16, 0, 1), None, "pq_rec2020_display"),
+         ("pq_p3d65_display", (12, 16, 0, 1), None, "pq_p3d65_display"),
+         ("hlg_rec2020_display", (9, 18, 0, 1), None, "hlg_rec2020_display")],
+    )
+    def test_display_colour_spaces_by_interop_id(self, tmp_path, interop_id, cicp, gama, oiio_space):
+        """H.273 codes as the Color Interop Forum recommends them (Blender writes the same); OIIO names them."""
+        import OpenImageIO as oiio
+
+        codes = quantize(display_clip(_smooth_image(8, 9)), 16)
+        path = write_png(tmp_path / "a.png", codes, encoding=interop_id)
+        chunks = dict(_chunks(path.read_bytes()))
+        assert tuple(chunks[b"cICP"]) == cicp
+        assert (struct.unpack(">I", chunks[b"gAMA"])[0] if b"gAMA" in chunks else None) == gama
+        assert (b"cHRM" in chunks) == (gama is not None) and (b"sRGB" in chunks) == (cicp == (1, 13, 0, 1))
+        image = oiio.ImageInput.open(str(path))
+        try:
+            assert image.spec().getattribute("oiio:ColorSpace") == oiio_space
+        finally:
+            image.close()
+
+    def test_no_colour_chunk_when_the_space_is_unknown(self, tmp_path):
+        codes = quantize(display_clip(_smooth_image(4, 5)), 8)
+        kinds = [k for k, _ in _chunks(write_png(tmp_path / "a.png", codes, encoding=None).read_bytes())]
+        assert kinds == [b"IHDR", b"IDAT", b"IEND"]
+        with pytest.raises(ValueError, match="pq_rec2020_display"):
+            write_png(tmp_path / "b.png", codes, encoding="pq_rec2021_display")
+
     def test_every_filter_type_round_trips(self, tmp_path, bits):
         rng = np.random.default_rng(3)
         smooth = quantize(display_clip(_smooth_image(40, 50)), bits)

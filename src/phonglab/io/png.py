@@ -18,7 +18,9 @@ encoding        ``cICP`` (H.273 codes)      classic chunks (for decoders without
 ``cICP`` (PNG third edition) takes precedence over the classic chunks in the
 decoders that read it (Chromium, OpenImageIO 3), so they show the pixels
 exactly; the ``sRGB`` chunk is written only where the curve is sRGB's with
-Rec. 709 primaries. Provenance goes into text chunks. Chunk order: ``IHDR``,
+Rec. 709 primaries. The PNG of an OpenColorIO display is tagged by the display's colour space instead
+(its interop ID: `DISPLAY_TAGS`, PQ and HLG by ``cICP`` alone), or not at all where that space is unknown.
+Provenance goes into text chunks. Chunk order: ``IHDR``,
 ``cICP``, ``sRGB``, ``gAMA``, ``cHRM``, text chunks, ``IDAT``, ``IEND``. The
 file is written to a temporary name and renamed into place. :func:`read_png`
 reads such files back.
@@ -38,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .atomic import atomic_output
 
-__all__ = ["ENCODING_TAGS", "read_png", "write_png"]
+__all__ = ["DISPLAY_TAGS", "ENCODING_TAGS", "read_png", "write_png"]
 
 #: Rendering intent stored in the sRGB chunk: 0 = perceptual.
 SRGB_RENDERING_INTENT = 0
@@ -62,6 +64,11 @@ def _cicp(primaries: int, transfer: int) -> tuple[bytes, bytes]:
     return b"cICP", bytes([primaries, transfer, 0, 1])
 
 
+def _gama(exponent: float) -> tuple[bytes, bytes]:
+    """A ``gAMA`` chunk for a pure power ``exponent`` display: 1/exponent in units of 1e-5."""
+    return b"gAMA", struct.pack(">I", round(1e5 / exponent))
+
+
 def _chrm(values: tuple[int, ...]) -> tuple[bytes, bytes]:
     return b"cHRM", struct.pack(">8I", *values)
 
@@ -74,6 +81,25 @@ ENCODING_TAGS: dict[str, list[tuple[bytes, bytes]]] = {
     "display-p3": [_cicp(12, 13), _GAMA, _chrm(P3_D65_CHRM)],
 }
 """Encoding name → the colour chunks `write_png` puts before the pixels (see the module docstring)."""
+
+DISPLAY_TAGS: dict[str, list[tuple[bytes, bytes]]] = {
+    "srgb_rec709_display": ENCODING_TAGS["srgb"],
+    "g22_rec709_display": ENCODING_TAGS["gamma2.2"],
+    "srgb_p3d65_display": ENCODING_TAGS["display-p3"],
+    "srgbe_p3d65_display": ENCODING_TAGS["display-p3"],  # extended sRGB P3: the same on [0, 1]
+    "g24_rec709_display": [_cicp(1, 1), _gama(2.4), _chrm(SRGB_CHRM)],
+    "g26_p3d65_display": [_cicp(12, 17), _gama(2.6), _chrm(P3_D65_CHRM)],
+    "pq_rec2020_display": [_cicp(9, 16)],
+    "pq_p3d65_display": [_cicp(12, 16)],
+    "hlg_rec2020_display": [_cicp(9, 18)],
+}
+"""Display colour space (OCIO/Color Interop Forum interop ID) → its colour chunks, for OCIO displays.
+
+The ``cICP`` codes follow the Color Interop Forum's recommendations (as Blender writes them): Rec.1886
+(``g24``) as H.273 transfer 1 (BT.709), gamma 2.6 as 17 (SMPTE ST 428), PQ 16, HLG 18; primaries 1 (Rec.
+709), 9 (Rec. 2020), 12 (P3-D65). A pure power also gets its ``gAMA`` (1/2.4, 1/2.6) and ``cHRM``; the HDR
+transfers have no classic equivalent and get ``cICP`` alone.
+"""
 
 
 def _check_image(encoded_uint: ArrayLike) -> tuple[NDArray, int]:
@@ -124,12 +150,14 @@ def _text_chunk(key: str, value: str) -> tuple[bytes, bytes]:
         return b"iTXt", keyword + b"\0\0\0\0\0" + value.encode("utf-8")
 
 
-def _colour_chunks(encoding: str) -> list[tuple[bytes, bytes]]:
-    """The colour chunks for ``encoding``, one of `ENCODING_TAGS`."""
+def _colour_chunks(encoding: str | None) -> list[tuple[bytes, bytes]]:
+    """The colour chunks for ``encoding``: a key of `ENCODING_TAGS` or `DISPLAY_TAGS`, or None for none."""
+    if encoding is None:
+        return []
     try:
-        return ENCODING_TAGS[encoding]
+        return ENCODING_TAGS.get(encoding) or DISPLAY_TAGS[encoding]
     except (KeyError, TypeError):
-        listed = ", ".join(ENCODING_TAGS)
+        listed = ", ".join([*ENCODING_TAGS, *DISPLAY_TAGS])
         raise ValueError(f"encoding: must be one of {listed}, got {encoding!r}") from None
 
 
@@ -203,7 +231,7 @@ def write_png(
     encoded_uint: ArrayLike,
     *,
     text: Mapping[str, str] | None = None,
-    encoding: str = "srgb",
+    encoding: str | None = "srgb",
 ) -> Path:
     """Write display-encoded code values as an RGB PNG tagged with their encoding (sRGB by default).
 
@@ -218,8 +246,10 @@ def write_png(
         Provenance, one text chunk per item: ``tEXt`` where the value is
         Latin-1, ``iTXt`` (UTF-8) otherwise. Keywords are 1-79 Latin-1
         characters.
-    encoding : {"srgb", "gamma2.2", "display-p3"}, optional
-        How the code values are encoded, for the colour chunks (`ENCODING_TAGS`).
+    encoding : str or None, optional
+        How the code values are encoded, for the colour chunks: an encoding (``"srgb"``, ``"gamma2.2"``,
+        ``"display-p3"``: `ENCODING_TAGS`), a display colour space's interop ID (`DISPLAY_TAGS`), or
+        ``None`` for no colour chunk (decoders then assume sRGB).
 
     Returns
     -------
