@@ -13,6 +13,8 @@ from phonglab.display import (
     display_ocio,
     to_display,
 )
+from phonglab.display.ocio import config_path, display_colour_space
+from phonglab.display.transforms import output_colour_space
 
 with warnings.catch_warnings():
     # colour-science warns at import time about optional plotting dependencies.
@@ -108,10 +110,76 @@ class TestUserOcioConfig:
         with pytest.raises(ValueError, match="no colour space 'Linear Rec.709 \\(sRGB\\)'.*lin, g22"):
             display_ocio(np.zeros(3), ocio_config=config)
 
-    def test_config_required(self):
+    def test_config_required(self, monkeypatch):
+        monkeypatch.delenv("OCIO", raising=False)
         with pytest.raises(ValueError, match="needs ocio_config"):
             to_display(np.zeros(3), "ocio")
 
     def test_unreadable_config(self, tmp_path):
         with pytest.raises(ValueError, match="cannot load OCIO config"):
             display_ocio(np.zeros(3), ocio_config=tmp_path / "missing.ocio")
+
+
+class TestOcioEnvironment:
+    """``$OCIO`` names the config of the ocio and aces displays where none is given (OpenColorIO's convention)."""
+
+    RGB = np.array([[0.25, 0.5, 2.0], [0.0, 0.01, 0.18]])
+
+    @pytest.fixture
+    def config(self, tmp_path):
+        path = tmp_path / "config.ocio"
+        path.write_text(_TINY_CONFIG)
+        return path
+
+    def test_config_path_precedence(self, monkeypatch):
+        monkeypatch.delenv("OCIO", raising=False)
+        assert config_path(None) is None and config_path(None, ACES_CONFIG) == ACES_CONFIG
+        monkeypatch.setenv("OCIO", "")
+        assert config_path(None, ACES_CONFIG) == ACES_CONFIG  # empty means unset
+        monkeypatch.setenv("OCIO", "/env/config.ocio")
+        assert config_path(None, ACES_CONFIG) == "/env/config.ocio" and config_path("given.ocio") == "given.ocio"
+
+    def test_ocio_display_uses_the_environment(self, config, monkeypatch):
+        explicit = display_ocio(self.RGB, ocio_config=config, ocio_source="lin")
+        monkeypatch.setenv("OCIO", str(config))
+        np.testing.assert_array_equal(display_ocio(self.RGB, ocio_source="lin"), explicit)
+        monkeypatch.setenv("OCIO", str(config.parent / "missing.ocio"))
+        np.testing.assert_array_equal(display_ocio(self.RGB, ocio_config=config, ocio_source="lin"), explicit)
+
+    def test_aces_display_uses_the_environment(self, config, monkeypatch):
+        monkeypatch.setenv("OCIO", "ocio://studio-config-latest")
+        expected = _ocio_direct(self.RGB, "Linear Rec.709 (sRGB)", "sRGB - Display",
+                                "ACES 2.0 - SDR 100 nits (Rec.709)", config="ocio://studio-config-latest")
+        np.testing.assert_allclose(display_aces(self.RGB), np.clip(expected, 0, 1), atol=1e-6)
+        monkeypatch.setenv("OCIO", str(config))  # a config without the ACES display: it is the one used
+        with pytest.raises(ValueError, match="no display 'sRGB - Display'; choose one of: screen"):
+            display_aces(self.RGB)
+
+
+class TestDisplayColourSpace:
+    @pytest.mark.parametrize(
+        ("display", "view", "space", "interop_id"),
+        [("Display P3 - Display", None, "Display P3 - Display", "srgb_p3d65_display"),
+         ("Rec.2100-PQ - Display", "ACES 2.0 - HDR 1000 nits (P3 D65)", "Rec.2100-PQ - Display",
+          "pq_rec2020_display"),
+         ("Rec.1886 Rec.709 - Display", None, "Rec.1886 Rec.709 - Display", "g24_rec709_display"),
+         ("sRGB - Display", "Raw", "Raw", "data")],
+    )
+    def test_builtin_config(self, display, view, space, interop_id):
+        assert display_colour_space("ocio://studio-config-latest", display, view) == (space, interop_id)
+
+    def test_a_config_without_interop_ids(self, tmp_path):
+        path = tmp_path / "config.ocio"
+        path.write_text(_TINY_CONFIG.replace("name: g22", "name: Rec.1886 Rec.709 - Display").replace(
+            "colorspace: g22", "colorspace: Rec.1886 Rec.709 - Display"))
+        assert display_colour_space(str(path), None, "power") == ("Rec.1886 Rec.709 - Display", "g24_rec709_display")
+        assert display_colour_space(str(path), None, "raw") == ("lin", None)
+
+    def test_output_colour_space_of_every_kind_of_display(self, monkeypatch):
+        monkeypatch.delenv("OCIO", raising=False)
+        assert output_colour_space("clip", "display-p3") == ("display-p3", "srgb_p3d65_display")
+        assert output_colour_space("reinhard", "gamma2.2", white=4.0) == ("gamma2.2", "g22_rec709_display")
+        assert output_colour_space("aces", "display-p3") == ("Display P3 - Display", "srgb_p3d65_display")
+        assert output_colour_space("ocio", ocio_config="ocio://studio-config-latest",
+                                   ocio_display="Rec.2100-HLG - Display") == ("Rec.2100-HLG - Display",
+                                                                              "hlg_rec2020_display")

@@ -152,6 +152,8 @@ class Encoding:
         The ACES 2.0 SDR view for that display.
     description : str
         One line for a listing.
+    interop_id : str
+        The display colour space's OCIO/Color Interop Forum interop ID (what the PNG's tags say).
     """
 
     name: str
@@ -161,6 +163,7 @@ class Encoding:
     ocio_display: str
     aces_view: str
     description: str
+    interop_id: str
 
 
 #: Output encodings by name.
@@ -169,13 +172,13 @@ ENCODINGS: dict[str, Encoding] = {
     for enc in (
         Encoding("srgb", working_space("sRGB"), srgb_encode, srgb_decode, "sRGB - Display",
                  "ACES 2.0 - SDR 100 nits (Rec.709)",
-                 "Rec. 709 primaries, piecewise sRGB curve (IEC 61966-2-1), the default"),
+                 "Rec. 709 primaries, piecewise sRGB curve (IEC 61966-2-1), the default", "srgb_rec709_display"),
         Encoding("gamma2.2", working_space("sRGB"), gamma22_encode, gamma22_decode,
                  "Gamma 2.2 Rec.709 - Display", "ACES 2.0 - SDR 100 nits (Rec.709)",
-                 "Rec. 709 primaries, pure 2.2 power"),
+                 "Rec. 709 primaries, pure 2.2 power", "g22_rec709_display"),
         Encoding("display-p3", working_space("Display P3"), srgb_encode, srgb_decode, "Display P3 - Display",
                  "ACES 2.0 - SDR 100 nits (P3 D65)",
-                 "Display P3: P3-D65 primaries, piecewise sRGB curve"),
+                 "Display P3: P3-D65 primaries, piecewise sRGB curve", "srgb_p3d65_display"),
     )
 }
 

@@ -2,12 +2,15 @@
 
 `apply_view` runs scene-linear RGB of a working space through a display/view of a config (a ``config.ocio``
 path or a built-in URI such as :data:`ACES_CONFIG`), checking the display, view and source colour space
-against the config first. Configs and CPU processors are loaded once per process.
+against the config first; `display_colour_space` says what colour space its output is in (for the PNG's
+tags). `config_path` applies OCIO's convention: where no config is given, ``$OCIO`` names it. Configs and
+CPU processors are loaded once per process.
 """
 
 from __future__ import annotations
 
 import functools
+import os
 from types import ModuleType
 from typing import Any
 
@@ -16,10 +19,26 @@ from numpy.typing import NDArray
 
 from ..spaces import WorkingSpace
 
-__all__ = ["ACES_CONFIG", "apply_view"]
+__all__ = ["ACES_CONFIG", "OCIO_ENVIRONMENT", "apply_view", "config_path", "display_colour_space"]
 
 #: OpenColorIO's built-in CG config (ACES 2.0 output transforms).
 ACES_CONFIG = "ocio://cg-config-latest"
+
+OCIO_ENVIRONMENT = "OCIO"
+"""The environment variable that names the OCIO config where none is given (OpenColorIO's convention)."""
+
+BUILTIN_DISPLAY_SPACES = {
+    "sRGB - Display": "srgb_rec709_display",
+    "Display P3 - Display": "srgb_p3d65_display",
+    "Gamma 2.2 Rec.709 - Display": "g22_rec709_display",
+    "Rec.1886 Rec.709 - Display": "g24_rec709_display",
+    "Gamma 2.6 P3-D65 - Display": "g26_p3d65_display",
+    "Rec.2100-PQ - Display": "pq_rec2020_display",
+    "Rec.2100-HLG - Display": "hlg_rec2020_display",
+    "ST2084-P3-D65 - Display": "pq_p3d65_display",
+}
+"""Display colour-space names of the ACES CG/studio configs → their interop IDs, for config files written
+before OCIO 2.5's ``interop_id`` (the built-in configs carry the IDs themselves)."""
 
 
 @functools.cache
@@ -70,6 +89,45 @@ def _display_view(config: Any, path: str, display: str | None, view: str | None)
             f"OCIO display {display!r} of {path!r} has no view {view!r}; choose one of: {', '.join(views)}"
         )
     return str(display), str(view)
+
+
+def config_path(path: str | os.PathLike[str] | None, default: str | None = None) -> str | None:
+    """The config a display uses: ``path`` where given, else ``$OCIO`` where set and not empty, else ``default``."""
+    if path is not None:
+        return os.fspath(path)
+    return os.environ.get(OCIO_ENVIRONMENT) or default
+
+
+def display_colour_space(path: str, display: str | None, view: str | None) -> tuple[str, str | None]:
+    """The colour space a display/view of a config writes, and its interop ID.
+
+    Parameters
+    ----------
+    path : str
+        Config path or ``ocio://`` URI.
+    display, view : str or None
+        As `apply_view` (``None``: the config's defaults).
+
+    Returns
+    -------
+    name : str
+        The view's colour space (the display's own where the view says ``<USE_DISPLAY_NAME>``).
+    interop_id : str or None
+        Its ``interop_id`` in the config, else the ID `BUILTIN_DISPLAY_SPACES` gives its name, else ``None``.
+
+    Raises
+    ------
+    ValueError
+        As `apply_view`, for an unreadable config or an unknown display or view.
+    """
+    config = _config(path)
+    display, view = _display_view(config, path, display, view)
+    name = str(config.getDisplayViewColorSpaceName(display, view))
+    if name == "<USE_DISPLAY_NAME>":
+        name = display
+    space = config.getColorSpace(name)
+    interop_id = str(space.getInteropID()) if space is not None else ""
+    return name, interop_id or BUILTIN_DISPLAY_SPACES.get(name)
 
 
 @functools.cache

@@ -25,7 +25,9 @@ a `phonglab.spaces.WorkingSpace`. Every display does, in order:
 
 ``aces`` and ``ocio`` replace steps 2-4 with an OpenColorIO display/view
 transform (:mod:`phonglab.display.ocio`: ACES 2.0 SDR 100 nits through the
-built-in ``ocio://cg-config-latest``, or any view of a user's config).
+built-in ``ocio://cg-config-latest``, or any view of a user's config; where
+no config is given, ``$OCIO`` names it). :func:`output_colour_space` says
+which colour space a display's output is in (the PNG's tags).
 :func:`phonglab.display.quantize.quantize` turns encoded values into code values.
 """
 
@@ -41,7 +43,7 @@ from .._lookup import choose
 from ..spaces import DEFAULT_WORKING_SPACE, RGB_to_RGB, WorkingSpace, working_space
 from ._arrays import as_float, require_finite
 from .encodings import encode, get_encoding
-from .ocio import ACES_CONFIG, apply_view
+from .ocio import ACES_CONFIG, apply_view, config_path, display_colour_space
 from .tonemap import TONEMAPS, fit_peak, tonemap
 
 __all__ = [
@@ -57,6 +59,8 @@ __all__ = [
     "display_reinhard",
     "exposure",
     "list_displays",
+    "ocio_display_view",
+    "output_colour_space",
     "to_display",
 ]
 
@@ -271,10 +275,10 @@ def display_ocio(
         Scene-linear RGB in ``working_space``, 1.0 = unit intensity.
     ev : float, optional
         Exposure in stops, applied before the OCIO transform. Default 0.
-    ocio_config : str or os.PathLike
+    ocio_config : str or os.PathLike, optional
         Path of a ``config.ocio``, or a built-in URI such as
         ``"ocio://cg-config-latest"`` or ``"ocio://studio-config-latest"``.
-        Required.
+        Default ``$OCIO``; one of the two is required.
     ocio_display, ocio_view : str, optional
         Display and view; defaults are the config's default display and its
         default view.
@@ -295,15 +299,13 @@ def display_ocio(
     Raises
     ------
     ValueError
-        If ``ocio_config`` is missing or unreadable, or the display, view or
-        source colour space is not in the config; the message lists the valid
-        names.
+        If neither ``ocio_config`` nor ``$OCIO`` names a config, the config is
+        unreadable, or the display, view or source colour space is not in it;
+        the message lists the valid names.
     """
-    del encoding
-    if ocio_config is None:
-        raise ValueError("display 'ocio' needs ocio_config (a config.ocio path or ocio:// URI)")
-    return apply_view(exposure(rgb, ev), os.fspath(ocio_config), ocio_display, ocio_view, ocio_source,
-                      _space(working_space))
+    path, display, view = ocio_display_view("ocio", encoding=encoding, ocio_config=ocio_config,
+                                            ocio_display=ocio_display, ocio_view=ocio_view)
+    return apply_view(exposure(rgb, ev), path, display, view, ocio_source, _space(working_space))
 
 
 def display_aces(
@@ -312,7 +314,7 @@ def display_aces(
     *,
     working_space: Space = DEFAULT_WORKING_SPACE,
     encoding: str = "srgb",
-    ocio_config: str | os.PathLike[str] = ACES_CONFIG,
+    ocio_config: str | os.PathLike[str] | None = None,
     ocio_display: str | None = None,
     ocio_view: str | None = None,
     ocio_source: str | None = None,
@@ -335,8 +337,9 @@ def display_aces(
     working_space, encoding : str, optional
         As :func:`display_clip`.
     ocio_config, ocio_display, ocio_view, ocio_source : optional
-        Overrides, as :func:`display_ocio` (default config
-        ``"ocio://cg-config-latest"``; display and view from ``encoding``).
+        Overrides, as :func:`display_ocio` (default config ``$OCIO`` where
+        set, else ``"ocio://cg-config-latest"``; display and view from
+        ``encoding``).
 
     Returns
     -------
@@ -349,11 +352,82 @@ def display_aces(
         For an unknown display, view or colour space (the message lists the
         valid ones), or NaN/infinite input.
     """
-    enc = get_encoding(encoding)
-    display = enc.ocio_display if ocio_display is None else ocio_display
-    view = enc.aces_view if ocio_view is None and ocio_display is None else ocio_view
-    return apply_view(exposure(rgb, ev), os.fspath(ocio_config), display, view, ocio_source,
-                      _space(working_space))
+    path, display, view = ocio_display_view("aces", encoding=encoding, ocio_config=ocio_config,
+                                            ocio_display=ocio_display, ocio_view=ocio_view)
+    return apply_view(exposure(rgb, ev), path, display, view, ocio_source, _space(working_space))
+
+
+def ocio_display_view(
+    method: str,
+    *,
+    encoding: str = "srgb",
+    ocio_config: str | os.PathLike[str] | None = None,
+    ocio_display: str | None = None,
+    ocio_view: str | None = None,
+    **params: object,
+) -> tuple[str, str | None, str | None] | None:
+    """The OpenColorIO config, display and view that display ``method`` runs through.
+
+    Parameters
+    ----------
+    method : str
+        A key of :data:`DISPLAYS`.
+    encoding, ocio_config, ocio_display, ocio_view
+        As :func:`display_aces` and :func:`display_ocio`; ``params`` (the display's other options) are ignored.
+
+    Returns
+    -------
+    tuple of (str, str or None, str or None), or None
+        Config path or URI (``ocio_config``, else ``$OCIO``, else for ``aces`` the built-in CG config),
+        display and view (``None``: the config's defaults); ``None`` for a display without OpenColorIO.
+
+    Raises
+    ------
+    ValueError
+        For ``ocio`` without ``ocio_config`` or ``$OCIO``.
+    phonglab.errors.InputError
+        For an unknown display or encoding.
+    """
+    del params
+    method = choose(method, DISPLAYS, "display", key="display")
+    if method == "aces":
+        enc = get_encoding(encoding)
+        display = enc.ocio_display if ocio_display is None else ocio_display
+        view = enc.aces_view if ocio_view is None and ocio_display is None else ocio_view
+        return str(config_path(ocio_config, ACES_CONFIG)), display, view
+    if method == "ocio":
+        path = config_path(ocio_config)
+        if path is None:
+            raise ValueError("display 'ocio' needs ocio_config (a config.ocio path or ocio:// URI) or $OCIO")
+        return path, ocio_display, ocio_view
+    return None
+
+
+def output_colour_space(method: str, encoding: str = "srgb", **params: object) -> tuple[str, str | None]:
+    """The colour space that display ``method`` writes: its name and interop ID (what the PNG is tagged).
+
+    Parameters
+    ----------
+    method, encoding, **params
+        As :func:`to_display` (``params``: the display's own options, such as ``ocio_display``).
+
+    Returns
+    -------
+    name : str
+        The encoding's name, or for an OpenColorIO display the colour space of its display/view.
+    interop_id : str or None
+        ``srgb_rec709_display``, ``pq_rec2020_display``…; ``None`` where the OCIO config does not say.
+
+    Raises
+    ------
+    ValueError
+        As :func:`ocio_display_view` and :func:`phonglab.display.ocio.display_colour_space`.
+    """
+    view = ocio_display_view(method, encoding=encoding, **params)  # type: ignore[arg-type]
+    if view is None:
+        enc = get_encoding(encoding)
+        return enc.name, enc.interop_id
+    return display_colour_space(*view)
 
 
 #: Display operators by name. Each takes ``(rgb, ev=0.0, *, working_space,
