@@ -9,7 +9,7 @@ from pathlib import Path
 import phonglab
 import phonglab.batch
 import phonglab.errors
-from helpers.batch_sweep import NAMES, OVERFLOW, SWEEP, job_records, outputs
+from helpers.batch_sweep import NAMES, OVERFLOW, SWEEP, TINY, job_records, manifest, outputs
 from phonglab.batch import BatchResult, load_jobs, run
 from phonglab.cli.exit_codes import ExitCode
 from phonglab.io.exr import read_exr
@@ -99,3 +99,68 @@ def test_progress_is_called_once_per_rendered_job(tmp_path):
     run(doc, tmp_path / "out", workers=0, progress=lambda done, total, record: calls.append(
         (done, total, record["name"], record["status"])))
     assert calls == [(1, 2, "default-s4-ev0", "ok"), (2, 2, "default-s16-ev0", "ok")]
+
+
+DISPLAY_SWEEP = {
+    "scenes": ["default"], "name": "{scene}-{index}", "set": {**TINY, "output.png.bits": 16},
+    "zip": {"output.exposure": [-1, 0, 1.5, 0], "output.display": ["clip", "reinhard", "agx", "clip"],
+            "output.encoding": ["srgb", "display-p3", "gamma2.2", "srgb"], "output.dither_seed": [0, 7, 7, 3]},
+}
+"""Four jobs that differ only in their PNG: one render."""
+
+
+def _count_renders(monkeypatch) -> list[int]:
+    """Count the calls of phonglab.render.render (the batch imports it when a job runs)."""
+    import phonglab.render
+
+    calls: list[int] = []
+    real = phonglab.render.render
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(phonglab.render, "render", counting)
+    return calls
+
+
+def test_jobs_differing_only_in_output_settings_render_once(tmp_path, monkeypatch):
+    doc = DISPLAY_SWEEP
+    jobs = load_jobs(doc)
+    assert len({job.render_key for job in jobs}) == 1 and len({job.id for job in jobs}) == 4
+    alone = {job.name: phonglab.batch.render_job(job)["files"] for job in jobs}  # each rendered by itself
+    calls = _count_renders(monkeypatch)
+    outdir = tmp_path / "out"
+    assert run(doc, outdir, workers=0).exit_code == 0
+    assert len(calls) == 1
+    for name, files in alone.items():
+        for kind in ("exr", "png"):
+            assert (outdir / f"{name}.{kind}").read_bytes() == files[kind], (name, kind)
+    records = job_records(outdir)
+    first = jobs[0].name
+    assert [r["reused_render"] for r in records] == [None, first, first, first]
+    assert "render" in records[0]["timings"] and not any("render" in r["timings"] for r in records[1:])
+    assert [r["renders"] for r in manifest(outdir) if r["record"] == "run"] == [1]
+    # resume: everything is done, nothing renders again
+    again = run(doc, outdir, workers=0)
+    assert set(again.actions.values()) == {"done"} and len(calls) == 1
+
+
+def test_an_exposure_sweep_over_several_scenes_renders_each_scene_once(reference, tmp_path, monkeypatch):
+    calls = _count_renders(monkeypatch)
+    assert run(SWEEP, tmp_path / "out", workers=0).exit_code == 0
+    assert len(calls) == 4  # 4 shininess values × 2 exposures
+    assert outputs(tmp_path / "out") == reference
+    reused = {r["name"]: r["reused_render"] for r in job_records(tmp_path / "out")}
+    assert reused == {f"default-s{s}-ev{e}": None if e == -1 else f"default-s{s}-ev-1"
+                      for s in (4, 16, 64, 128) for e in (-1, 1)}
+
+
+def test_a_failed_shared_render_fails_every_job_of_the_group(tmp_path):
+    entry = dict(OVERFLOW, set={**OVERFLOW["set"], "output.exposure": 0})
+    doc = {"jobs": [entry, dict(entry, name="overflow-ev1", set={**OVERFLOW["set"], "output.exposure": 1})]}
+    result = run(doc, tmp_path / "out", workers=0)
+    assert [job.name for job in result.failed] == ["overflow", "overflow-ev1"]
+    errors = {name: record["error"] for name, record in result.records.items()}
+    assert errors["overflow"] == errors["overflow-ev1"] and "NaN or infinite" in errors["overflow"]
+    assert result.records["overflow-ev1"]["reused_render"] == "overflow"

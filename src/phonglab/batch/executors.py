@@ -1,14 +1,17 @@
 """Where a batch's jobs render: this process, generations of local worker processes, or a Dask cluster.
 
-Workers (local processes, or Dask workers) render a job and return the encoded EXR and PNG as bytes; the
-batch process alone writes the files (temporary name, then rename) and the manifest, so a local run and a
-cluster run produce the same files and the same manifest, and a cluster needs no shared file system. Dask
+The unit of work is a *render group*: the jobs that differ only in how their files are written (their
+`phonglab.batch.jobs.Job.render_key` is the same: an exposure or display sweep, say). Workers (local
+processes, or Dask workers) render a group's scene once and return each job's encoded EXR and PNG, made
+from that one radiance, as bytes; the batch process alone writes the files (temporary name, then rename)
+and the manifest, so a local run and a cluster run produce the same files and the same manifest, and a
+cluster needs no shared file system. Dask
 workers need phonglab (the same version: provenance is part of the files) and, for scenes other than the
 built-in one, the scene's mesh files at the same paths.
 
 Renders are deterministic and the files carry no time stamps, so the bytes do not depend on the number of
-workers, their threads or the order the jobs finish in. Every executor yields ``(job, result)`` pairs as jobs
-finish, where ``result`` is what `render_job` returns.
+workers, their threads or the order the jobs finish in, nor on whether a job's render was shared. Every
+executor yields ``(job, result)`` pairs as groups finish, where ``result`` is what `render_job` returns.
 """
 
 from __future__ import annotations
@@ -31,11 +34,14 @@ from .._validate import as_integer
 from .jobs import Job
 from .manifest import OUTPUT_KINDS
 
-__all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Outcomes", "check_worker_options", "choose_executor", "one_line",
-           "render_job", "usable_cores"]
+__all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Group", "Outcomes", "check_worker_options", "choose_executor",
+           "one_line", "render_group", "render_job", "usable_cores"]
 
 DEFAULT_RECYCLE_AFTER = 100
-"""Jobs a local worker process renders before it is replaced by a fresh one."""
+"""Renders (render groups) a local worker process makes before it is replaced by a fresh one."""
+
+Group = tuple[Job, ...]
+"""A render group: jobs with one `Job.render_key`, in batch order; the first one's render serves them all."""
 
 Outcomes = Iterator[tuple[Job, dict[str, Any]]]
 """What an executor yields: each job with its `render_job` result, as the jobs finish."""
@@ -58,32 +64,49 @@ def _failure(message: str) -> dict[str, Any]:
 
 
 def render_job(job: Job) -> dict[str, Any]:
-    """Render ``job`` and return its encoded files, or the error it raised.
+    """Render ``job`` and return its encoded files, or the error it raised: `render_group` of ``(job,)``."""
+    return render_group((job,))[0]
 
-    Runs wherever the job runs (a local worker process, a Dask worker, or this process); it writes nothing
+
+def render_group(group: Group) -> list[dict[str, Any]]:
+    """Render a group's scene once and return each job's encoded files (or the error), in group order.
+
+    Runs wherever the group runs (a local worker process, a Dask worker, or this process); it writes nothing
     outside a private temporary folder. Renders are serialised within a process (a Dask worker's threads
-    would otherwise launch the parallel kernels concurrently).
+    would otherwise launch the parallel kernels concurrently). Each job's files are those it would get
+    rendered alone: its own scene (provenance, output settings) and the group's one radiance.
 
     Parameters
     ----------
-    job
-        The job to render.
+    group
+        Jobs with one `Job.render_key`.
 
     Returns
     -------
-    dict
-        ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
-        ``traceback`` (when failed), ``warnings``, ``timings`` (seconds: ``scene``, ``render``,
-        ``encode``), ``worker`` (host and process id) and ``phonglab_version``.
+    list of dict
+        Per job: ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
+        ``traceback`` (when failed; a failed render fails every job of the group), ``warnings``, ``timings``
+        (seconds: ``scene``, ``render`` for the job that rendered, ``encode``), ``reused_render`` (the name of
+        the job whose render it reused, for the others), ``worker`` (host and process id) and
+        ``phonglab_version``.
     """
     import socket
 
-    result: dict[str, Any] = {"worker": {"host": socket.gethostname(), "pid": os.getpid()},
-                              "phonglab_version": __version__, "warnings": [], "timings": {}}
-    with _RENDER_LOCK, warnings.catch_warnings(record=True) as caught:
+    worker = {"host": socket.gethostname(), "pid": os.getpid()}
+    shared: dict[str, Any] = {}
+    with _RENDER_LOCK:
+        return [_job_result(job, group[0], shared, worker) for job in group]
+
+
+def _job_result(job: Job, first: Job, shared: dict[str, Any], worker: dict[str, Any]) -> dict[str, Any]:
+    """One job's result, rendering into ``shared`` (the group's render, or the error it raised) if not there."""
+    result: dict[str, Any] = {"worker": worker, "phonglab_version": __version__, "warnings": [], "timings": {}}
+    if job is not first:
+        result["reused_render"] = first.name
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            result["files"] = _render_files(job, result["timings"])
+            result["files"] = _render_files(job, shared, result["timings"])
             result["status"] = "ok"
         except Exception as error:
             result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
@@ -91,8 +114,11 @@ def render_job(job: Job) -> dict[str, Any]:
     return result
 
 
-def _render_files(job: Job, timings: dict[str, float]) -> dict[str, bytes]:
-    """Validate, render and encode ``job``; returns kind → file bytes and fills in ``timings`` (s)."""
+def _render_files(job: Job, shared: dict[str, Any], timings: dict[str, float]) -> dict[str, bytes]:
+    """Validate and encode ``job``, rendering first unless ``shared`` holds the group's render (or its error).
+
+    Returns kind → file bytes and fills in ``timings`` (s).
+    """
     import tempfile
     from pathlib import Path
 
@@ -104,9 +130,17 @@ def _render_files(job: Job, timings: dict[str, float]) -> dict[str, bytes]:
     scene = scene_from_dict(job.doc, label=f"job {job.index} ({job.name})", folder=job.scene_folder,
                             sha256=job.scene_sha256, source=Path(job.source_name))
     timings["scene"] = time.perf_counter() - start
-    start = time.perf_counter()
-    rendered = render(scene, aovs=job.aovs)
-    timings["render"] = time.perf_counter() - start
+    if "error" in shared:
+        raise shared["error"]
+    if "render" not in shared:
+        start = time.perf_counter()
+        try:
+            shared["render"] = render(scene, aovs=job.aovs)
+        except Exception as error:
+            shared["error"] = error
+            raise
+        timings["render"] = time.perf_counter() - start
+    rendered = shared["render"]
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="phonglab-batch-") as tmp:
         paths = dict(zip(OUTPUT_KINDS, write_outputs(scene, rendered, tmp), strict=True))
@@ -151,28 +185,33 @@ def check_worker_options(values: Mapping[str, int | None], spell: Callable[[str]
             as_integer(value, spell(option), minimum=WORKER_OPTIONS[option])
 
 
-def choose_executor(jobs: Sequence[Job], workers: int | None, threads: int | None, recycle_after: int | None,
+def choose_executor(groups: Sequence[Group], workers: int | None, threads: int | None, recycle_after: int | None,
                     scheduler: str | None, client: Any, start_method: str | None) -> tuple[str, Outcomes]:
-    """A description of the executor for ``jobs`` and its ``(job, result)`` iterator.
+    """A description of the executor for the render ``groups`` and its ``(job, result)`` iterator.
 
     Parameters are those of `phonglab.batch.run`, checked by `check_worker_options`.
     """
     if scheduler is not None or client is not None:
         where = scheduler if scheduler is not None else "a dask client"
-        return f"dask {where}", _dask(jobs, scheduler, client)
+        return f"dask {where}", _dask(groups, scheduler, client)
     cores = usable_cores()
     workers = cores if workers is None else workers
     if workers == 0:
-        return "this process", _in_process(jobs)
-    workers = min(workers, len(jobs))
+        return "this process", _in_process(groups)
+    workers = min(workers, len(groups))
     threads = threads if threads is not None else max(1, cores // workers)
     return (f"{workers} local workers × {threads} threads",
-            _local_pool(jobs, workers, threads, recycle_after, start_method))
+            _local_pool(groups, workers, threads, recycle_after, start_method))
 
 
-def _in_process(jobs: Sequence[Job]) -> Outcomes:
-    for job in jobs:
-        yield job, render_job(job)
+def _pairs(group: Group, results: Sequence[dict[str, Any]]) -> Outcomes:
+    """``(job, result)`` for each job of a rendered group."""
+    yield from zip(group, results, strict=True)
+
+
+def _in_process(groups: Sequence[Group]) -> Outcomes:
+    for group in groups:
+        yield from _pairs(group, render_group(group))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -218,55 +257,56 @@ def _mp_context(name: str | None):
     return context
 
 
-def _local_pool(jobs: Sequence[Job], workers: int, threads: int, recycle_after: int | None,
+def _local_pool(groups: Sequence[Group], workers: int, threads: int, recycle_after: int | None,
                 start_method: str | None) -> Outcomes:
-    """Render in ``workers`` processes, replaced by fresh ones every ``workers × recycle_after`` jobs.
+    """Render in ``workers`` processes, replaced by fresh ones every ``workers × recycle_after`` groups.
 
-    Each *generation* of workers is one process pool that renders up to ``workers × recycle_after`` jobs
-    (the workers share them as they come free, one job each at a time) and is then shut down; the next
+    Each *generation* of workers is one process pool that renders up to ``workers × recycle_after`` groups
+    (the workers share them as they come free, one group each at a time) and is then shut down; the next
     generation starts fresh processes. (The executor's own ``max_tasks_per_child`` is not used: in CPython
     before the late-2025/2026 patch releases it stops scheduling when a worker retires, gh-115634.) A
-    worker that dies (killed, out of memory, crashed) breaks its pool: the jobs that were running are
-    rendered again one per pool, so that a job that kills its worker by itself is recorded as failed, and
-    the jobs not yet started go on in a new generation.
+    worker that dies (killed, out of memory, crashed) breaks its pool: the groups that were running are
+    rendered again one per pool, so that a job that kills its worker by itself is recorded as failed (with
+    the jobs that share its render), and the groups not yet started go on in a new generation.
     """
     context = _mp_context(start_method)
-    size = workers * recycle_after if recycle_after is not None else len(jobs)
-    queue = list(jobs)
+    size = workers * recycle_after if recycle_after is not None else len(groups)
+    queue = list(groups)
     while queue:
         generation, queue = queue[:size], queue[size:]
         broken, unstarted = yield from _generation(generation, workers, threads, context)
         queue = unstarted + queue
-        for job in broken:
-            lost, _ = yield from _generation([job], 1, threads, context)
+        for group in broken:
+            lost, _ = yield from _generation([group], 1, threads, context)
             if lost:
-                yield job, _failure("its worker process died (killed, out of memory or crashed)")
+                for job in group:
+                    yield job, _failure("its worker process died (killed, out of memory or crashed)")
 
 
-def _generation(jobs: Sequence[Job], workers: int, threads: int, context):
-    """Render ``jobs`` in one pool of fresh processes, keeping one job per worker in flight.
+def _generation(groups: Sequence[Group], workers: int, threads: int, context):
+    """Render ``groups`` in one pool of fresh processes, keeping one group per worker in flight.
 
-    Yields (job, result); returns ``(broken, unstarted)``: the jobs in flight when a worker died, and
+    Yields (job, result); returns ``(broken, unstarted)``: the groups in flight when a worker died, and
     those not yet submitted then.
     """
-    executor = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context,
+    executor = ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=context,
                                    initializer=_init_worker, initargs=(threads, os.getpid()))
-    waiting = list(reversed(jobs))
-    running: dict[Any, Job] = {}
+    waiting = list(reversed(groups))
+    running: dict[Any, Group] = {}
     try:
         while waiting or running:
             while waiting and len(running) < workers:
-                job = waiting.pop()
-                running[executor.submit(render_job, job)] = job
+                group = waiting.pop()
+                running[executor.submit(render_group, group)] = group
             done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in sorted(done, key=lambda f: running[f].index):
-                job = running.pop(future)
+            for future in sorted(done, key=lambda f: running[f][0].index):
+                group = running.pop(future)
                 try:
-                    result = future.result()
+                    results = future.result()
                 except BrokenProcessPool:
-                    broken = sorted([job, *running.values()], key=lambda j: j.index)
+                    broken = sorted([group, *running.values()], key=lambda g: g[0].index)
                     return broken, list(reversed(waiting))
-                yield job, result
+                yield from _pairs(group, results)
     finally:
         _shutdown(executor)
     return [], []
@@ -290,7 +330,7 @@ def _shutdown(executor: ProcessPoolExecutor) -> None:
 # Dask
 
 
-def _dask(jobs: Sequence[Job], scheduler: str | None, client: Any) -> Outcomes:
+def _dask(groups: Sequence[Group], scheduler: str | None, client: Any) -> Outcomes:
     """Render on a Dask distributed cluster; results come back to this process as bytes."""
     try:
         from distributed import Client
@@ -303,17 +343,18 @@ def _dask(jobs: Sequence[Job], scheduler: str | None, client: Any) -> Outcomes:
     run_key = uuid.uuid4().hex[:12]
     futures = {}
     try:
-        for job in jobs:
-            future = client.submit(render_job, job, key=f"phonglab-batch-{run_key}-{job.index}", pure=False)
-            futures[future] = job
+        for group in groups:
+            future = client.submit(render_group, group, key=f"phonglab-batch-{run_key}-{group[0].index}",
+                                   pure=False)
+            futures[future] = group
         for future in dask_completed(list(futures), loop=client.loop):
-            job = futures[future]
+            group = futures[future]
             try:
-                result = future.result()
+                results = future.result()
             except Exception as error:  # the worker died, or the task could not run there
-                result = _failure(f"on the cluster: {one_line(error)}")
+                results = [_failure(f"on the cluster: {one_line(error)}") for _ in group]
             future.release()
-            yield job, result
+            yield from _pairs(group, results)
     finally:
         client.cancel([f for f in futures if not f.done()])
         if own:

@@ -121,6 +121,17 @@ class Job:
         return hashlib.sha256(canonical_json(self.doc).encode()).hexdigest()
 
     @property
+    def render_key(self) -> str:
+        """SHA-256 of what the job's render depends on: its document without ``[output]``, folder and AOVs.
+
+        Jobs with the same key differ only in how their files are written (names, exposure, display,
+        encoding, PNG bits, dither, EXR options): a batch renders them once (`phonglab.batch.run.render_groups`).
+        """
+        doc = {key: value for key, value in self.doc.items() if key != "output"}
+        text = canonical_json({"doc": doc, "folder": self.folder, "aovs": self.aovs})
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
     def scene_folder(self) -> Path:
         """The folder relative paths in `doc` resolve against, where this process runs."""
         return Path(self.folder) if self.folder is not None else builtin_folder()

@@ -2,7 +2,9 @@
 
 A run renders the jobs that are neither done nor failed (see `phonglab.batch.manifest`); ``retry_failed``
 renders only the failed ones, ``overwrite`` all of them. Kill a run at any point and start it again: it
-resumes where it stopped.
+resumes where it stopped. Jobs of one run that differ only in their ``[output]`` (an exposure or display
+sweep) are rendered once (`render_groups`); each job's files are still its own, byte for byte those it gets
+rendered alone, and its record names the job whose render it reused (``reused_render``).
 """
 
 from __future__ import annotations
@@ -17,11 +19,11 @@ from typing import Any
 
 from .. import __version__
 from ..io.atomic import atomic_output
-from .executors import DEFAULT_RECYCLE_AFTER, check_worker_options, choose_executor, one_line
+from .executors import DEFAULT_RECYCLE_AFTER, Group, check_worker_options, choose_executor, one_line
 from .jobs import Job, load_jobs
 from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, remove_stale_temporaries, verified
 
-__all__ = ["BatchResult", "ProgressCallback", "run"]
+__all__ = ["BatchResult", "ProgressCallback", "render_groups", "run"]
 
 ProgressCallback = Callable[[int, int, dict[str, Any]], None]
 """A progress callback: ``progress(finished, to_run, record)`` after each job a run renders."""
@@ -89,6 +91,14 @@ def _plan(jobs: Sequence[Job], latest: Mapping[str, dict[str, Any]], outdir: Pat
     return actions
 
 
+def render_groups(jobs: Sequence[Job]) -> list[Group]:
+    """The jobs grouped by `Job.render_key`, each group in batch order, the groups in order of their first job."""
+    groups: dict[str, list[Job]] = {}
+    for job in jobs:
+        groups.setdefault(job.render_key, []).append(job)
+    return [tuple(group) for group in groups.values()]
+
+
 def _write_files(outdir: Path, job: Job, files: Mapping[str, bytes]) -> dict[str, dict[str, Any]]:
     """Write the job's encoded files into ``outdir``; returns each one's manifest entry."""
     outputs = {}
@@ -108,7 +118,8 @@ def _record(job: Job, result: dict[str, Any], outdir: Path, started: float) -> d
         "record": "job", "index": job.index, "id": job.id, "name": job.name, "scene": job.scene,
         "overrides": job.overrides, "sweep": job.sweep, "aovs": job.aovs, "status": result["status"],
         "error": result.get("error"), "warnings": result.get("warnings", []), "worker": result.get("worker"),
-        "phonglab_version": result.get("phonglab_version"), "outputs": None,
+        "phonglab_version": result.get("phonglab_version"), "reused_render": result.get("reused_render"),
+        "outputs": None,
     }
     if result.get("traceback"):
         record["traceback"] = result["traceback"]
@@ -159,7 +170,8 @@ def run(
     threads_per_worker
         Threads of the compiled kernels in each local worker (default: cores // workers, at least 1).
     recycle_after
-        Jobs a local worker renders before a fresh process replaces it (None: never).
+        Renders (groups of jobs sharing one) a local worker makes before a fresh process replaces it (None:
+        never).
     scheduler
         Address of a Dask scheduler (``tcp://HOST:PORT``): render there instead.
     client
@@ -202,14 +214,16 @@ def run(
     to_run = [job for job in job_list if actions[job.name] == "run"]
     if dry_run or not to_run:
         return result
-    executor, outcomes = choose_executor(to_run, workers, threads_per_worker, recycle_after, scheduler, client,
+    groups = render_groups(to_run)
+    executor, outcomes = choose_executor(groups, workers, threads_per_worker, recycle_after, scheduler, client,
                                          start_method)
     outdir.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(outdir, to_run)
     with manifest:
         manifest.append({"record": "run", "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                          "phonglab_version": __version__, "jobs": len(job_list), "to_run": len(to_run),
-                         "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
+                         "renders": len(groups), "executor": executor, "retry_failed": retry_failed,
+                         "overwrite": overwrite})
         started = time.time()
         for done, (job, outcome) in enumerate(outcomes, start=1):
             record = _record(job, outcome, outdir, started)

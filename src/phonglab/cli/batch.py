@@ -46,7 +46,7 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--threads-per-worker", type=int, metavar="T",
                         help="kernel threads per local worker (default: cores // workers)")
     parser.add_argument("--recycle-after", type=int, default=DEFAULT_RECYCLE_AFTER, metavar="JOBS",
-                        help=f"replace a local worker after this many jobs (default: {DEFAULT_RECYCLE_AFTER})")
+                        help=f"replace a local worker after this many renders (default: {DEFAULT_RECYCLE_AFTER})")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="render on this Dask distributed scheduler's workers (they need phonglab)")
     parser.add_argument("-n", "--dry-run", action="store_true", help="list the jobs and what would be done")
