@@ -9,6 +9,7 @@ import numpy as np
 import OpenEXR
 import pytest
 
+from helpers.oiio_files import oiio_exr
 from phonglab.cli.main import main
 from phonglab.display import HUE_PRESERVING_DISPLAYS, display_clip, to_display
 from phonglab.errors import InputError
@@ -345,22 +346,6 @@ class TestWriteCompare:
         assert "not hue-preserving" not in format_report_md(compare_clamp(seven_over()))
 
 
-def _oiio_exr(path, rgb, **attributes):
-    """Write ``rgb`` with OpenImageIO (another tool's EXR), with only the given header attributes."""
-    import OpenImageIO as oiio
-
-    spec = oiio.ImageSpec(rgb.shape[1], rgb.shape[0], 3, oiio.FLOAT)
-    for name, value in attributes.items():
-        if name == "chromaticities":
-            spec.attribute(name, oiio.TypeDesc("float[8]"), tuple(value))
-        else:
-            spec.attribute(name, value)
-    output = oiio.ImageOutput.create(str(path))
-    output.open(str(path), spec)
-    output.write_image(np.ascontiguousarray(rgb, dtype=np.float32))
-    output.close()
-
-
 class TestReadRender:
     def test_round_trip(self, tmp_path):
         acescg = working_space("ACEScg")
@@ -371,19 +356,19 @@ class TestReadRender:
         assert (space, attribute) == ("ACEScg", "colorInteropID")
 
     def test_other_tools_file_tagged_only_by_chromaticities(self, tmp_path):
-        _oiio_exr(tmp_path / "r.exr", seven_over(), chromaticities=working_space("ACEScg").chromaticities)
+        oiio_exr(tmp_path / "r.exr", seven_over(), chromaticities=working_space("ACEScg").chromaticities)
         _, header, _ = read_exr(tmp_path / "r.exr")
         assert "colorInteropID" not in header
         assert read_render(tmp_path / "r.exr")[1:] == ("ACEScg", "chromaticities")
 
     def test_other_tools_file_tagged_only_by_interop_id(self, tmp_path):
-        _oiio_exr(tmp_path / "r.exr", seven_over(), colorInteropID="lin_rec2020_scene")
+        oiio_exr(tmp_path / "r.exr", seven_over(), colorInteropID="lin_rec2020_scene")
         _, header, _ = read_exr(tmp_path / "r.exr")
         assert "chromaticities" not in header
         assert read_render(tmp_path / "r.exr")[1:] == ("Rec.2020", "colorInteropID")
 
     def test_untagged_file_is_assumed_rec709(self, tmp_path):
-        _oiio_exr(tmp_path / "r.exr", seven_over())
+        oiio_exr(tmp_path / "r.exr", seven_over())
         assert read_render(tmp_path / "r.exr")[1:] == ("sRGB", None)
 
     @pytest.mark.parametrize(("tag", "expected"), [("acescg", "ACEScg"), ("Linear P3-D65", "Display P3"),
