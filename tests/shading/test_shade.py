@@ -349,8 +349,11 @@ class TestBadInput:
     def test_gl_limits_in_opengl_preset(self):
         shiny = Material(shininess=129)
         shade(np.zeros((1, 3)), np.ones((1, 3)), self.light, shiny, LightModel.slides())
-        with pytest.raises(ValueError, match="shininess: must be in \\[0, 128\\]"):
+        with pytest.raises(ValueError, match=r"materials\[0\]\.shininess: must be in \[0, 128\]"):
             shade(np.zeros((1, 3)), np.ones((1, 3)), self.light, shiny, LightModel.opengl())
+        with pytest.raises(ValueError, match=r"materials\[1\]\.shininess: must be in \[0, 128\]"):
+            shade(np.zeros((1, 3)), np.ones((1, 3)), self.light, Material(), LightModel.opengl(two_sided=True),
+                  back_material=shiny)
         spot = SpotLight((0, 0, 1), exponent=200)
         with pytest.raises(ValueError, match=r"lights\[0\].exponent"):
             shade(np.zeros((1, 3)), np.ones((1, 3)), [spot], Material(), LightModel.opengl())

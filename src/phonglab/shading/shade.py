@@ -16,8 +16,7 @@ import numpy.typing as npt
 from .._validate import as_direction, as_triple
 from ..errors import InputError
 from ..model.light_model import LightModel
-from ..model.lights import GL_SPOT_EXPONENT_MAX, SpotLight
-from ..model.materials import GL_SHININESS_MAX, Material
+from ..model.materials import Material
 from .weights import AOV_NAMES, ShadingWeights, pack_lights, rgb_weights
 
 __all__ = ["shade"]
@@ -76,17 +75,6 @@ def _material_rows(material_ids: object, count: int, leading: tuple[int, ...]) -
         bad = ids[(ids < 0) | (ids >= count)].flat[0]
         raise InputError(f"must be in [0, {count - 1}]", key="material_ids", value=int(bad))
     return np.ascontiguousarray(ids.reshape(n), dtype=np.int32)
-
-
-def _check_gl_limits(materials: Sequence[Material], lights: Sequence[object]) -> None:
-    """Raise `InputError` for a shininess or spot exponent OpenGL refuses (GL_INVALID_VALUE above 128)."""
-    reason = "must be in [0, 128] for OpenGL (GL_INVALID_VALUE)"
-    for m in materials:
-        if m.shininess > GL_SHININESS_MAX:
-            raise InputError(reason, key="material.shininess", value=m.shininess)
-    for index, light in enumerate(lights):
-        if isinstance(light, SpotLight) and light.exponent > GL_SPOT_EXPONENT_MAX:
-            raise InputError(reason, key=f"lights[{index}].exponent", value=light.exponent)
 
 
 def _raise_for_counters(counters: np.ndarray, points: np.ndarray, normals: np.ndarray) -> None:
@@ -171,7 +159,9 @@ def shade(
     ------
     TypeError, ValueError
         For wrong shapes or dtypes, NaN or infinite samples, zero-length normals, a sample where a light's
-        attenuation is zero, or (``model.gl_limits``) GL parameters out of range. No output then.
+        attenuation is zero, or (``model.gl_limits``) GL parameters out of range
+        (`LightModel.check_limits`: keyed ``materials[i].shininess``, i counting the front materials and
+        then the back ones, or ``lights[i].exponent``). No output then.
     """
     from .kernel import FLAGS, shade_kernel  # numba loads here, on first use
 
@@ -191,8 +181,7 @@ def shade(
     eye_array = np.array(as_triple(eye, "eye"), dtype=dtype)
     view_array = np.array(as_direction(view_direction, "view_direction"), dtype=dtype)
     table, shaded, ambient = pack_lights(list(lights), dtype)
-    if model.gl_limits:
-        _check_gl_limits(materials, list(lights))
+    model.check_limits(materials, lights)
     weights = rgb_weights(materials, shaded, ambient, model) if weights is None else weights
     flat_points = np.ascontiguousarray(points.reshape(n, 3), dtype=dtype)
     flat_normals = np.ascontiguousarray(normals.reshape(n, 3), dtype=dtype)
