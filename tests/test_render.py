@@ -1,4 +1,5 @@
-"""render(): pixel values of simple scenes against the formulas worked by hand, supersampling and AOVs."""
+"""render(): pixel values of simple scenes against the formulas worked by hand, supersampling, coverage
+(premultiplied RGB over the background) and AOVs."""
 
 import math
 
@@ -43,7 +44,12 @@ class TestHandComputedPixels:
         inside = r2 < 0.98
         expected = np.sqrt(np.clip(1 - r2, 0, None))[..., None] * np.array([0.8, 0.5, 0.2])
         np.testing.assert_allclose(result.rgb[inside], expected[inside], rtol=2e-5, atol=2e-6)
-        np.testing.assert_allclose(result.rgb[r2 > 1.02], np.broadcast_to([0.1, 0.2, 0.3], result.rgb[r2 > 1.02].shape))
+        outside = r2 > 1.02
+        assert (result.rgb[outside] == 0).all() and (result.alpha[outside] == 0).all()  # premultiplied: nothing
+        assert (result.alpha[inside] == 1).all()
+        shown = result.over_background()
+        np.testing.assert_allclose(shown[outside], np.broadcast_to([0.1, 0.2, 0.3], (outside.sum(), 3)), rtol=1e-7)
+        np.testing.assert_allclose(shown[inside], expected[inside], rtol=2e-5, atol=2e-6)
 
     def test_plane_under_spot_across_the_cone_edge(self):
         # Plane z = 0 facing the camera; spot at (0, 0, 2) pointing down −z, δ = 30°, τ = 4, k_q = 0.25.
@@ -80,15 +86,19 @@ class TestHandComputedPixels:
         assert rgb[16, 16, 0] == rgb[..., 0].max()
 
 
+def emissive_disc(clamp="none", background=(0.0, 0.0, 0.0)):
+    """An emissive disc (emission (4, 2, 0.5), radius 1.3) whose edge crosses pixels: 16×16, 4×4 samples per pixel."""
+    return ortho_scene(
+        objects=[{"type": "sphere", "radius": 1.3, "material": "glow"}],
+        lights=[],
+        materials={"glow": {"ambient": [0, 0, 0], "diffuse": [0, 0, 0], "emission": [4.0, 2.0, 0.5]}},
+        width=16, height=16, samples=4, clamp=clamp, background=list(background),
+    )
+
+
 class TestSupersampling:
     def scene(self, clamp):
-        # An emissive disc (emission 4) whose edge crosses pixels: 4×4 samples per pixel.
-        return ortho_scene(
-            objects=[{"type": "sphere", "radius": 1.3, "material": "glow"}],
-            lights=[],
-            materials={"glow": {"ambient": [0, 0, 0], "diffuse": [0, 0, 0], "emission": [4.0, 2.0, 0.5]}},
-            width=16, height=16, samples=4, clamp=clamp,
-        )
+        return emissive_disc(clamp)
 
     def test_hdr_averages_unclamped_samples(self):
         result = render(self.scene("none"), keep_samples=True)
@@ -127,3 +137,41 @@ class TestAovs:
         assert centre == pytest.approx(9.0, abs=0.01)  # the sphere's top at z = 1 seen from z = 10
         assert layers["clipped"].max() == 1.0 and layers["clipped"].min() == 0.0
         assert ((result.rgb > 1).any(axis=-1) <= (layers["clipped"] > 0)).all()
+
+
+class TestCoverage:
+    """``alpha``: the fraction of samples that hit; ``rgb`` premultiplied; the background composited for display."""
+
+    def test_alpha_counts_the_samples_inside_the_disc(self):
+        result = render(emissive_disc())
+        # The 4×4 sample grid of each pixel (cell centres), in world units of the 4-unit-high orthographic view.
+        offsets = (np.arange(4) + 0.5) / 4
+        rows, columns = np.arange(16), np.arange(16)
+        x = ((columns[None, :, None, None] + offsets[None, None, None, :]) - 8) * 0.25
+        y = (8 - (rows[:, None, None, None] + offsets[None, None, :, None])) * 0.25
+        inside = (x**2 + y**2 < 1.3**2).reshape(16, 16, 16)
+        np.testing.assert_array_equal(result.alpha, inside.mean(axis=2))
+        partial = (result.alpha > 0) & (result.alpha < 1)
+        assert partial.sum() > 20  # the edge crosses pixels
+
+    def test_premultiplied_rgb_over_the_background_is_the_average_of_the_samples(self):
+        background = (0.3, 0.6, 0.9)
+        result = render(emissive_disc(background=background), keep_samples=True)
+        np.testing.assert_allclose(result.rgb, result.alpha[..., None] * [4.0, 2.0, 0.5], rtol=1e-6)
+        # keep_samples fills background samples with the background colour, as the PNG shows them
+        np.testing.assert_allclose(result.over_background(), result.samples.mean(axis=2), rtol=1e-6, atol=1e-6)
+        np.testing.assert_array_equal(result.background, np.float32(background))
+
+    def test_a_clamping_model_composites_over_the_clamped_background(self):
+        result = render(emissive_disc("final", background=(1.5, 0.3, 2.0)), keep_samples=True)
+        np.testing.assert_array_equal(result.background, np.float32([1.0, 0.3, 1.0]))
+        np.testing.assert_allclose(result.over_background(), np.clip(result.samples, 0, 1).mean(axis=2),
+                                   rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(result.rgb, result.alpha[..., None] * [1.0, 1.0, 0.5], rtol=1e-6)
+
+    def test_aovs_are_premultiplied_and_clipped_counts_hit_samples_only(self):
+        result = render(emissive_disc(background=(2.0, 2.0, 2.0)), aovs=True)
+        np.testing.assert_allclose(result.aovs["emission"], result.rgb, rtol=1e-6)
+        assert (result.aovs["diffuse"] == 0).all()
+        # every hit sample clips (emission 4 > 1); the over-bright background is the display's, not the render's
+        np.testing.assert_array_equal(result.aovs["clipped"], result.alpha)

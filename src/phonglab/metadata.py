@@ -20,6 +20,7 @@ METADATA_KEYS: dict[str, str] = {
     "mode": "rgb or spectral",
     "display": "display transform of a display-encoded file",
     "encoding": "display encoding of a display-encoded file",
+    "background": "linear RGB (JSON list) a render's premultiplied RGB is composited over for display (EXR only)",
     "exposure_ev": "exposure applied before the display transform, in stops",
     "source": "the file a report was made from",
     "working_space_from": "the attribute of that file its working space was read from, or assumed",

@@ -1,7 +1,10 @@
 """Write a render's files: ``<name>.exr`` (scene-linear, unclamped) and ``<name>.png`` (display-encoded).
 
-``<name>.exr`` holds the scene-linear, unclamped RGB (and the AOV layers asked for), tagged with its colour
-space: ``colorInteropID`` (the OCIO/OpenImageIO interop ID, e.g. ``lin_rec709_scene``) and ``chromaticities``.
+``<name>.exr`` holds the scene-linear, unclamped RGB premultiplied by the coverage ``A`` (over nothing; the
+background colour is named by ``phonglab:background`` and composited under it on the way to the PNG), the AOV
+layers asked for (``parts``: in a second part), the camera as OpenEXR's ``worldToCamera`` and ``worldToNDC``,
+and its colour space: ``colorInteropID`` (the OCIO/OpenImageIO interop ID, e.g. ``lin_rec709_scene``) and
+``chromaticities``.
 ``<name>.png`` holds the display-encoded code values, tagged by `phonglab.io.png.write_png` from its encoding
 (``cICP`` and the classic chunks). Both carry the same provenance under keys of one namespace
 (`phonglab.metadata.METADATA_KEYS`: ``phonglab:version``, ``phonglab:scene_sha256``…); the PNG adds how
@@ -18,6 +21,8 @@ import numpy as np
 
 from . import __version__
 from .display import quantize, to_display
+from .display.composite import background_attribute
+from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
 from .io.atomic import atomic_files
 from .io.exr import write_exr
 from .io.png import write_png
@@ -68,14 +73,18 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    code_values = display_code_values(result.rgb, settings, space)  # may reject an OCIO view: nothing written yet
-    layers = {name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}
+    code_values = display_code_values(result.over_background(), settings, space)  # may reject an OCIO view first
+    layers = {"A": (result.alpha, None),
+              **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
+    exr_attributes = {**attributes, **background_attribute(result.background)}
+    matrices = {"worldToCamera": exr_world_to_camera(scene.camera),
+                "worldToNDC": exr_world_to_ndc(scene.camera, scene.render.width, scene.render.height)}
     png_text = {**attributes, **display_metadata(settings.display, settings.encoding, settings.exposure)}
 
     def exr(tmp: Path) -> None:
         write_exr(tmp, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
-                  chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=attributes,
-                  layers=layers or None, float_layers=DATA_LAYERS)
+                  chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=exr_attributes,
+                  matrices=matrices, layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
 
     def png(tmp: Path) -> None:
         write_png(tmp, code_values, text=png_text, encoding=settings.encoding)

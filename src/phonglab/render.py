@@ -5,8 +5,14 @@ integrated once per render.
 
 The picture is the average of a pixel's n×n samples as the light model returns them: unclamped radiance for
 ``clamp = "none"`` (HDR), and for ``clamp = "final"`` each sample clamped to [0, 1] *before* averaging, as a GL
-framebuffer with multisampling would. Background samples take ``render.background`` (clamped too when the
-model clamps). No shadows: the slide and GL models have none.
+framebuffer with multisampling would. No shadows: the slide and GL models have none.
+
+The render is **premultiplied over nothing**, as OpenEXR's RGBA convention has it: `RenderResult.rgb` is the sum
+of the hit samples' radiance / n² (background samples add 0), `RenderResult.alpha` the coverage (the fraction
+of samples that hit an object), and the per-term AOVs are premultiplied alike. The background colour
+(``render.background``, clamped too when the model clamps) is left to the display path:
+`RenderResult.over_background` composites ``rgb + (1 − alpha) · background``, which is the average of the
+samples with background samples taking the background colour, i.e. what the PNG shows.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry.camera import generate_rays
+from .display.composite import over
 from .geometry.trace import GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
@@ -27,10 +34,11 @@ __all__ = ["RenderResult", "render", "AOV_LAYERS"]
 
 AOV_LAYERS: dict[str, tuple[str, ...] | None] = {
     **{name: ("R", "G", "B") for name in AOV_NAMES},
-    "N": ("X", "Y", "Z"), "P": ("X", "Y", "Z"), "Z": None, "clipped": None,
+    "N": ("X", "Y", "Z"), "P": ("X", "Y", "Z"), "Z": None, "clipped": ("Y",),
 }
-"""Layers of ``render(..., aovs=True)`` and their channel names (None: a single channel named after the layer):
-the four terms, normal, position, depth and the clip fraction."""
+"""Layers of ``render(..., aovs=True)`` and their channel names (None: a single channel named after the layer,
+kept for ``Z`` alone, the depth channel every compositor knows): the four terms, normal, position, depth and
+the clip fraction (``clipped.Y``)."""
 
 _TILE_ROWS = 32
 
@@ -42,16 +50,24 @@ class RenderResult:
     Attributes
     ----------
     rgb
-        (H, W, 3) float32 scene-linear radiance in the working space (1.0 = the slides' unit).
+        (H, W, 3) float32 scene-linear radiance in the working space (1.0 = the slides' unit), premultiplied
+        by coverage: the sum of the hit samples' radiance (clamped if the model clamps) / n², background
+        samples adding 0. The EXR's ``R``, ``G``, ``B``.
+    alpha
+        (H, W) float32 coverage in [0, 1]: the fraction of the pixel's samples that hit an object. The EXR's
+        ``A``.
+    background
+        (3,) float32 linear RGB the picture is composited over for display: ``render.background``, clamped to
+        [0, 1] when the model clamps.
     aovs
-        With ``aovs=True``: ``emission``, ``ambient``, ``diffuse``, ``specular`` (H, W, 3) sample averages of
-        the unclamped terms (0 on background samples); ``N`` (H, W, 3) mean unit world normal of the hit
-        samples; ``P`` (H, W, 3) mean world position; ``Z`` (H, W) mean distance along the view axis, world
-        units (inf where nothing is hit); ``clipped`` (H, W) fraction of the pixel's samples whose unclamped
-        colour exceeds 1 in any channel.
+        With ``aovs=True``: ``emission``, ``ambient``, ``diffuse``, ``specular`` (H, W, 3) sums of the
+        unclamped terms of the hit samples / n² (premultiplied like ``rgb``); ``N`` (H, W, 3) mean unit world
+        normal of the hit samples; ``P`` (H, W, 3) mean world position; ``Z`` (H, W) mean distance along the
+        view axis, world units (inf where nothing is hit); ``clipped`` (H, W) fraction of the pixel's samples
+        that hit an object whose unclamped colour exceeds 1 in any channel (premultiplied too).
     samples
-        With ``keep_samples=True``: (H, W, S, 3) float32 unclamped per-sample radiance (for the supersampling
-        comparison).
+        With ``keep_samples=True``: (H, W, S, 3) float32 unclamped per-sample radiance, background samples
+        taking ``render.background`` (for the supersampling comparison).
     """
 
     rgb: np.ndarray
@@ -123,9 +139,15 @@ def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_term
     return result if with_terms else (result, None)
 
 
+    alpha: np.ndarray
+    background: np.ndarray
 def render(
     scene: Scene,
     *,
+    def over_background(self) -> np.ndarray:
+        """(H, W, 3) float32: the picture as displayed, ``rgb`` composited over ``background``."""
+        return over(self.rgb, self.alpha, self.background)
+
     aovs: bool = False,
     keep_samples: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -150,7 +172,6 @@ def render(
     pairs = _MaterialPairs.of(scene)
     clamp = settings.model.clamp == "final"
     background = np.asarray(settings.background, dtype=np.float32)
-    shown_background = np.clip(background, 0.0, 1.0) if clamp else background
     rgb = np.empty((height, width, 3), np.float32)
     layers = _empty_layers(height, width) if aovs else {}
     kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
@@ -160,8 +181,7 @@ def render(
         rows = slice(top, min(top + _TILE_ROWS, height))
         gbuffer = tracer.trace(origins[rows], directions[rows])
         radiance, terms = _shade_tile(scene, pairs, gbuffer, aovs or keep_samples)
-        samples = np.empty(gbuffer.shape + (3,), np.float32)
-        samples[...] = shown_background
+        samples = np.zeros(gbuffer.shape + (3,), np.float32)
         if radiance is not None:
             samples[gbuffer.mask] = radiance
         rgb[rows] = samples.mean(axis=2)
@@ -175,7 +195,8 @@ def render(
                 _fill_layers(layers, rows, gbuffer, terms, unclamped, eye, view_axis)
         if progress is not None:
             progress(rows.stop, height)
-    return RenderResult(rgb, layers, kept)
+    shown_background = np.clip(background, 0.0, 1.0) if clamp else background
+    return RenderResult(rgb, alpha, shown_background, layers, kept)
 
 
 def _empty_layers(height: int, width: int) -> dict[str, np.ndarray]:
@@ -200,4 +221,6 @@ def _fill_layers(layers, rows: slice, gbuffer: GBuffer, terms, unclamped, eye, v
     layers["P"][rows] = (gbuffer.P * hit[..., None]).sum(axis=2) / safe
     depth = ((gbuffer.P - eye) @ view_axis) * hit
     layers["Z"][rows] = np.where(count > 0, depth.sum(axis=2) / np.maximum(count, 1), np.inf)
-    layers["clipped"][rows] = (unclamped > 1.0).any(axis=-1).mean(axis=2)
+    layers["clipped"][rows] = ((unclamped > 1.0).any(axis=-1) & hit).mean(axis=2)
+    alpha = np.empty((height, width), np.float32)
+        alpha[rows] = gbuffer.mask.mean(axis=2)

@@ -99,8 +99,8 @@ class TestRenderCommand:
         assert main(["render", str(scene_file), "-o", str(out), "--bits", str(bits), "-q"]) == 0
         exr = OpenEXR.File(str(out / "tiny.exr"), separate_channels=True)
         header, channels = exr.header(), exr.channels()
-        assert sorted(channels) == ["B", "G", "R"]
-        rgb = np.stack([channels[c].pixels for c in "RGB"], axis=-1)
+        assert sorted(channels) == ["A", "B", "G", "R"]
+        rgb = np.stack([channels[c].pixels for c in "RGB"], axis=-1)  # premultiplied, over nothing
         assert rgb.dtype == np.float32 and rgb.shape == (30, 40, 3)
         assert rgb.max() > 1.0  # HDR: the emissive sphere is not clamped
         assert header["compression"] == OpenEXR.ZIP_COMPRESSION
@@ -110,7 +110,10 @@ class TestRenderCommand:
         image, depth, texts, srgb = read_png(out / "tiny.png")
         assert depth == bits and srgb
         assert texts["phonglab:scene_sha256"] == header["phonglab:scene_sha256"]
-        expected = srgb_encode(np.clip(rgb.astype(np.float64), 0, 1)) * (2**bits - 1)
+        background = np.array(json.loads(header["phonglab:background"]))
+        np.testing.assert_array_equal(background, np.float32([0.05, 0.05, 0.05]))
+        picture = rgb + (1 - channels["A"].pixels[..., None]) * background  # "over" the background colour
+        expected = srgb_encode(np.clip(picture, 0, 1)) * (2**bits - 1)
         assert np.abs(image - expected).max() <= 1.0
 
     def test_exrheader_reads_it(self, scene_file, tmp_path):
@@ -129,7 +132,7 @@ class TestRenderCommand:
         names = set(channels)
         for layer in ("ambient", "diffuse", "specular", "emission"):
             assert {f"{layer}.R", f"{layer}.G", f"{layer}.B"} <= names
-        assert {"N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z", "Z", "clipped", "R", "G", "B"} <= names
+        assert {"N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z", "Z", "clipped.Y", "R", "G", "B", "A"} <= names
 
     def test_half_warns_with_count(self, tmp_path, capsys):
         scene = SCENE.replace("emission = [3.0, 1.5, 0.2]", "emission = [100000.0, 1.5, 0.2]")

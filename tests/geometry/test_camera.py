@@ -11,6 +11,8 @@ import pytest
 from phonglab.geometry.camera import (
     OrthographicCamera,
     PerspectiveCamera,
+    exr_world_to_camera,
+    exr_world_to_ndc,
     generate_rays,
     subpixel_offsets,
 )
@@ -204,3 +206,40 @@ class TestValidation:
         camera = PerspectiveCamera((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 45.0)
         with pytest.raises(ValueError, match=field):
             generate_rays(camera, width, height, samples)
+
+
+class TestExrMatrices:
+    """OpenEXR's worldToCamera and worldToNDC (Imath row vectors) against the rays through each pixel."""
+
+    CAMERAS = [
+        PerspectiveCamera(position=(1.0, 2.0, 5.0), look_at=(0.0, 0.5, -1.0), up=(0.1, 1.0, 0.0), fov=55.0),
+        OrthographicCamera(position=(-2.0, 1.0, 3.0), look_at=(1.0, 0.0, 0.0), height=2.5),
+    ]
+
+    @staticmethod
+    def project(matrix, points):
+        homogeneous = np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1) @ matrix
+        return homogeneous[..., :3] / homogeneous[..., 3:]
+
+    @pytest.mark.parametrize("camera", CAMERAS, ids=["perspective", "orthographic"])
+    @pytest.mark.parametrize("distance", [0.5, 7.0])
+    def test_points_on_a_pixel_ray_land_on_the_pixel_centre(self, camera, distance):
+        width, height = 7, 5
+        origins, directions = generate_rays(camera, width, height)
+        points = (origins + distance * directions)[:, :, 0]
+        ndc = self.project(exr_world_to_ndc(camera, width, height), points)
+        rows, columns = np.mgrid[0:height, 0:width]
+        np.testing.assert_allclose(ndc[..., 0], (columns + 0.5) / width, atol=1e-12)
+        np.testing.assert_allclose(ndc[..., 1], (rows + 0.5) / height, atol=1e-12)
+
+    @pytest.mark.parametrize("camera", CAMERAS, ids=["perspective", "orthographic"])
+    def test_camera_space_is_renderman_left_handed(self, camera):
+        matrix = exr_world_to_camera(camera)
+        np.testing.assert_allclose(self.project(matrix, np.array(camera.position)), 0.0, atol=1e-12)
+        ahead = np.array(camera.position) + 3.0 * camera.view_direction
+        np.testing.assert_allclose(self.project(matrix, ahead), [0.0, 0.0, 3.0], atol=1e-12)
+        frame = camera.world_from_camera
+        right, up = frame[:3, 0], frame[:3, 1]
+        np.testing.assert_allclose(self.project(matrix, np.array(camera.position) + right), [1, 0, 0], atol=1e-12)
+        np.testing.assert_allclose(self.project(matrix, np.array(camera.position) + up), [0, 1, 0], atol=1e-12)
+        assert np.linalg.det(matrix[:3, :3]) == pytest.approx(-1.0)  # a mirror: left-handed from right-handed

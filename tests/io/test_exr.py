@@ -454,3 +454,19 @@ class TestLayersForCompositing:
             assert image.spec().z_channel >= 0
         finally:
             image.close()
+
+
+class TestMatrixAttributes:
+    def test_written_as_m44f_in_imath_layout(self, tmp_path, rgb):
+        matrix = np.arange(16, dtype=np.float64).reshape(4, 4) / 8
+        path = write_exr(tmp_path / "m.exr", rgb, matrices={"worldToCamera": matrix})
+        stored = _header(path)["worldToCamera"]
+        assert stored.dtype == np.float32  # M44f, not M44d
+        np.testing.assert_array_equal(stored, matrix)  # row-major: stored[3] is the translation row
+
+    @pytest.mark.parametrize("name, value", [("worldToNDC", np.eye(3)), ("worldToNDC", np.full((4, 4), np.inf)),
+                                             ("channels", np.eye(4)), ("", np.eye(4))])
+    def test_bad_matrices_are_refused(self, tmp_path, rgb, name, value):
+        with pytest.raises(ValueError, match="matrix|reserved"):
+            write_exr(tmp_path / "m.exr", rgb, matrices={name: value})
+        assert not (tmp_path / "m.exr").exists()

@@ -36,6 +36,7 @@ class TestDefaultsAreTheValueObjects:
             (("render", "samples"), RenderSettings, "samples"),
             (("output", "name"), OutputSettings, "name"),
             (("output", "png", "bits"), OutputSettings, "png_bits"),
+            (("output", "aovs"), OutputSettings, "aov_layout"),
         ],
     )
     def test_schema_default_is_the_field_default(self, path, owner, name):
@@ -118,3 +119,26 @@ class TestJsonSchema:
         grid = SpectralGrid()
         assert (spectral["start"]["default"], spectral["end"]["default"], spectral["step"]["default"]) == \
             (grid.start, grid.end, grid.step)
+
+
+class TestAovLayout:
+    """``[output] aovs``: where a render's AOV layers go, layers of one EXR part or a second part."""
+
+    def scene(self, **output):
+        return scene_from_dict({"camera": {"position": [0, 0, 5]}, "output": output})
+
+    def test_default_is_layers(self):
+        assert self.scene().output.aov_layout == "layers" == dataclass_default(OutputSettings, "aov_layout")
+
+    def test_parts_in_any_case(self):
+        assert self.scene(aovs="Parts").output.aov_layout == "parts"
+
+    def test_anything_else_is_keyed_with_a_suggestion(self):
+        with pytest.raises(InputError) as caught:
+            self.scene(aovs="part")
+        assert caught.value.key == "output.aovs" and caught.value.value == "part"
+        assert "parts" in str(caught.value)
+
+    def test_json_schema_enum(self):
+        aovs = json_schema()["properties"]["output"]["properties"]["aovs"]
+        assert aovs["enum"] == ["layers", "parts"] and aovs["default"] == "layers"

@@ -51,7 +51,8 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("-o", "--output", type=Path, default=Path("out"), metavar="OUTDIR",
                         help="output folder, created if needed (default: ./out)")
     render.add_argument("--aovs", action="store_true",
-                        help="add EXR layers ambient/diffuse/specular/emission.RGB, N.XYZ, P.XYZ, Z and clipped")
+                        help="add EXR layers ambient/diffuse/specular/emission.RGB, N.XYZ, P.XYZ, Z and clipped.Y "
+                        "(as layers, or with output.aovs = \"parts\" in a second part)")
     render.add_argument("--width", type=int, help="override render.width (pixels)")
     render.add_argument("--height", type=int, help="override render.height (pixels)")
     render.add_argument("--samples", type=int, help="override render.samples (n for n×n per pixel)")
@@ -198,7 +199,7 @@ def _compare(args: argparse.Namespace) -> int:
 
         progress = Progress(sys.stderr, label="rendering", delay=_BAR_DELAY)
         result = render(scene, keep_samples=True, progress=progress)
-        rgb, space, samples = result.rgb, scene.render.colour_space, result.samples
+        rgb, space, samples = result.over_background(), scene.render.colour_space, result.samples
         provenance = scene_provenance(scene)
     paths = write_compare(args.output, rgb, display, ev=args.exposure, working_space=space,
                           encoding=encoding, samples=samples, provenance=provenance, **_display_params(args))

@@ -26,6 +26,8 @@ __all__ = [
     "OrthographicCamera",
     "Camera",
     "generate_rays",
+    "exr_world_to_camera",
+    "exr_world_to_ndc",
     "subpixel_offsets",
 ]
 
@@ -231,3 +233,61 @@ def generate_rays(
     else:
         raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got {camera!r}")
     return origins, directions
+
+
+_RENDERMAN_FROM_GL = np.diag([1.0, 1.0, -1.0, 1.0])
+"""OpenGL eye space (looking down −z) → RenderMan camera space (left-handed, looking down +z)."""
+
+
+def _camera_from_world(camera: Camera) -> np.ndarray:
+    """4x4 column-vector matrix: world points → RenderMan camera space (+z along the view direction)."""
+    frame = camera.world_from_camera
+    rotation = frame[:3, :3].T
+    gl = np.eye(4)
+    gl[:3, :3] = rotation
+    gl[:3, 3] = -rotation @ frame[:3, 3]
+    return _RENDERMAN_FROM_GL @ gl
+
+
+def exr_world_to_camera(camera: Camera) -> np.ndarray:
+    """OpenEXR's standard ``worldToCamera`` attribute of a picture taken by ``camera``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4), float64
+        In Imath's layout (row vectors: ``[x, y, z, 1] @ M``, translation in the last row), taking world
+        points to OpenEXR's (RenderMan's) camera space: left-handed, the camera at the origin, ``+x`` right,
+        ``+y`` up and ``+z`` the view direction (points in front of the camera have ``z > 0``, their depth).
+    """
+    return _camera_from_world(camera).T
+
+
+def exr_world_to_ndc(camera: Camera, width: int, height: int) -> np.ndarray:
+    """OpenEXR's standard ``worldToNDC`` attribute of a ``width`` × ``height`` picture taken by ``camera``.
+
+    NDC is the image plane with ``(0, 0)`` at the top-left corner of the picture and ``(1, 1)`` at its
+    bottom-right, ``x`` to the right and ``y`` downwards: a world point lands on the pixel of column
+    ``floor(x · width)`` and row ``floor(y · height)``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4), float64
+        In Imath's layout: ``[x, y, z, w] = [X, Y, Z, 1] @ M``, then NDC ``(x / w, y / w)``. ``z / w`` is
+        ``1 / depth`` for a perspective camera and the depth for an orthographic one (OpenEXR discards it).
+    """
+    aspect = _positive_int("width", width) / _positive_int("height", height)
+    if isinstance(camera, PerspectiveCamera):
+        half = math.tan(math.radians(camera.fov) / 2.0)  # half the picture height at depth 1
+        projection = np.array([[0.5 / (half * aspect), 0.0, 0.5, 0.0],
+                               [0.0, -0.5 / half, 0.5, 0.0],
+                               [0.0, 0.0, 0.0, 1.0],
+                               [0.0, 0.0, 1.0, 0.0]])
+    elif isinstance(camera, OrthographicCamera):
+        half = camera.height / 2.0
+        projection = np.array([[0.5 / (half * aspect), 0.0, 0.0, 0.5],
+                               [0.0, -0.5 / half, 0.0, 0.5],
+                               [0.0, 0.0, 1.0, 0.0],
+                               [0.0, 0.0, 0.0, 1.0]])
+    else:
+        raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got {camera!r}")
+    return (projection @ _camera_from_world(camera)).T

@@ -136,6 +136,19 @@ def _provenance(attributes: Mapping[str, str] | None) -> dict[str, str]:
     return checked
 
 
+def _matrices(matrices: Mapping[str, ArrayLike] | None) -> dict[str, NDArray[np.float32]]:
+    """Validate matrix attributes: finite (4, 4) arrays under names that are not reserved, as float32 (M44f)."""
+    checked = {}
+    for key, value in (matrices or {}).items():
+        matrix = np.asarray(value, dtype=np.float32)
+        if matrix.shape != (4, 4) or not np.isfinite(matrix).all():
+            raise ValueError(f"EXR matrix attribute {key!r} must be a finite 4 × 4 array, got shape {matrix.shape}")
+        if not key or key in _RESERVED_ATTRIBUTES:
+            raise ValueError(f"EXR attribute name {key!r} is reserved or empty")
+        checked[key] = np.ascontiguousarray(matrix)
+    return checked
+
+
 def _check_rgb(rgb: ArrayLike) -> NDArray[np.float32]:
     """Return ``rgb`` as float32 (H, W, 3), rejecting NaN and infinity."""
     array = np.asarray(rgb)
@@ -226,6 +239,7 @@ def write_exr(
     colour_space: str | None = None,
     interop_id: str | None = None,
     attributes: Mapping[str, str] | None = None,
+    matrices: Mapping[str, ArrayLike] | None = None,
     layers: Layers | None = None,
     float_layers: Collection[str] = (),
     parts: bool = False,
@@ -263,6 +277,10 @@ def write_exr(
     attributes : mapping of str to str, optional
         Provenance (scene file, version, command line...), stored as string
         attributes. Names used by the EXR format itself are rejected.
+    matrices : mapping of str to array_like (4, 4), optional
+        Matrix attributes, stored as ``M44f`` in Imath's layout (row vectors:
+        a point transforms as ``[x, y, z, 1] @ M``), e.g. the standard
+        ``worldToCamera`` and ``worldToNDC``.
     layers : mapping, optional
         Extra channels: ``{layer: (array, channel_names)}``, see the module
         docstring. Example: ``{"diffuse": (d, ("R", "G", "B")),
@@ -304,6 +322,7 @@ def write_exr(
         **({"colourSpace": str(colour_space)} if colour_space else {}),
         **({"colorInteropID": str(interop_id)} if interop_id else {}),
         **_provenance(attributes),
+        **_matrices(matrices),
     }
     channels = {name: np.ascontiguousarray(pixels[..., i]) for i, name in enumerate(_RGB)}
     for layer, (array, channel_names) in (layers or {}).items():

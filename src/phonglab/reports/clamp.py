@@ -53,6 +53,8 @@ from ..display import (
     quantize,
     to_display,
 )
+from ..display.composite import exr_picture
+from ..errors import InputError
 from ..io.atomic import atomic_files
 from ..io.exr import read_exr, write_exr
 from ..io.png import write_png
@@ -534,7 +536,8 @@ def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str,
     Returns
     -------
     rgb : numpy.ndarray, shape (H, W, 3), float32
-        The pixels, all finite.
+        The picture, all finite: a render's premultiplied RGB composited over its ``phonglab:background``
+        (`phonglab.display.composite.exr_picture`), another tool's RGB as it is.
     working_space : str
         The canonical name (:data:`phonglab.spaces.WORKING_SPACES`) of the space the header names
         (`phonglab.spaces.space_of_header`: ``colorInteropID``, else ``chromaticities``, else phonglab's own
@@ -549,9 +552,13 @@ def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str,
         :func:`phonglab.io.exr.read_exr`), or holds NaN/infinite pixels (the
         message names the file and counts them).
     """
-    rgb, header, _layers = read_exr(path)
+    rgb, header, layers = read_exr(path)
     message = _non_finite_message(os.fspath(path), rgb)
     if message:
         raise ValueError(message)
+    try:
+        rgb = exr_picture(rgb, header, layers)
+    except InputError as error:
+        raise error.within(source=os.fspath(path)) from None
     space, attribute = spaces.space_of_header(header)
     return rgb, space.name, attribute

@@ -53,8 +53,8 @@ def rgb_vs_spectral(scene: Scene) -> dict[str, object]:
                          "spectral comparison needs a spectral scene (mode = \"spectral\")")
     rgb_scene = dataclasses.replace(scene, spectral=None,
                                     render=dataclasses.replace(scene.render, mode="rgb"))
-    rgb = render(rgb_scene).rgb
-    spectral = render(scene).rgb
+    rgb = render(rgb_scene).over_background()
+    spectral = render(scene).over_background()
     delta_e = delta_e2000_linear(rgb, spectral, scene.render.colour_space)
     return {"rgb": rgb, "spectral": spectral, "delta_e": delta_e, "statistics": _statistics(delta_e)}
 

@@ -292,7 +292,8 @@ def _output(raw: object, context: _Context) -> OutputSettings:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name):
         raise context.error("output.name", "must be a plain file name (letters, digits, . _ -)", name)
     return OutputSettings(
-        name=name, exr_half=exr["half"], exr_compression=exr["compression"], png_bits=png["bits"],
+        name=name, exr_half=exr["half"], exr_compression=exr["compression"], aov_layout=values["aovs"],
+        png_bits=png["bits"],
         exposure=values["exposure"] if png["exposure"] is None else png["exposure"], display=values["display"],
         encoding=values["encoding"], dither_seed=values["dither_seed"],
         display_options=tuple((key, values[key]) for key in _DISPLAY_OPTIONS if values[key] is not None))

@@ -282,6 +282,8 @@ def _output() -> dict[str, Any]:
 
     return {
         "name": output("name", "string", "Base name of the output files"),
+        "aovs": output("aov_layout", "string", "Where AOV layers go when written (render --aovs): layers of "
+                       "the one EXR part, or parts (beauty R, G, B, A, then aovs)", choices=("layers", "parts")),
         "exposure": output("exposure", "number", "Exposure of the PNG in EV (stops)"),
         "display": output("display", "string", "Display transform of the PNG (phonglab displays lists them)",
                           choices=tuple(DISPLAYS)),

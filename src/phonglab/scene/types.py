@@ -82,6 +82,10 @@ class OutputSettings:
         Write half floats (values beyond ±65504 are clamped) instead of 32-bit floats.
     exr_compression
         OpenEXR compression.
+    aov_layout
+        Where the AOV layers go when a render writes them: ``"layers"``, channels of the one part beside
+        R, G, B, A; ``"parts"``, a second part ``aovs`` after the ``beauty`` part (R, G, B, A), so a reader
+        of the picture alone does not decode them.
     png_bits
         8 or 16 bits per channel.
     exposure
@@ -100,6 +104,7 @@ class OutputSettings:
     name: str = "render"
     exr_half: bool = False
     exr_compression: str = "zip"
+    aov_layout: str = "layers"
     png_bits: int = 8
     exposure: float = 0.0
     display: str = "clip"

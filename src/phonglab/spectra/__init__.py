@@ -12,51 +12,20 @@ colour-science is imported only when a spectral feature is used; ``ILLUMINANT_NA
 
 from typing import Any
 
+from . import colorimetry as _colorimetry
 from . import spectrum as _spectrum
-from .colorimetry import Colorimetry
-from .spectrum import (
-    DEFAULT_GRID,
-    DEFAULT_OBSERVER,
-    OBSERVERS,
-    SpectralGrid,
-    Spectrum,
-    blackbody,
-    constant,
-    from_samples,
-    illuminant,
-    read_csv,
-    reflectance,
-)
-from .upsampling import RGB_TO_SPECTRUM_METHODS
-from .weights import SpectralInputs, SpectralLight, SpectralMaterial, rgb_of, spectral_inputs, spectral_weights
+from . import upsampling as _upsampling
+from . import weights as _weights
+from .colorimetry import *  # noqa: F403
+from .spectrum import *  # noqa: F403
+from .upsampling import *  # noqa: F403
+from .weights import *  # noqa: F403
 
-__all__ = [
-    "DEFAULT_GRID",
-    "DEFAULT_OBSERVER",
-    "ILLUMINANT_NAMES",
-    "OBSERVERS",
-    "REFLECTANCE_NAMES",
-    "RGB_TO_SPECTRUM_METHODS",
-    "Colorimetry",
-    "SpectralGrid",
-    "SpectralInputs",
-    "SpectralLight",
-    "SpectralMaterial",
-    "Spectrum",
-    "blackbody",
-    "constant",
-    "from_samples",
-    "illuminant",
-    "read_csv",
-    "reflectance",
-    "rgb_of",
-    "spectral_inputs",
-    "spectral_weights",
-]
+__all__ = [*_spectrum.__all__, *_spectrum._LAZY_NAMES, *_upsampling.__all__, *_colorimetry.__all__, *_weights.__all__]
 
 
 def __getattr__(name: str) -> Any:
     """Return ``ILLUMINANT_NAMES`` or ``REFLECTANCE_NAMES`` (read from colour-science on first access)."""
-    if name in ("ILLUMINANT_NAMES", "REFLECTANCE_NAMES"):
+    if name in _spectrum._LAZY_NAMES:
         return getattr(_spectrum, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

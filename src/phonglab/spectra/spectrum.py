@@ -37,12 +37,12 @@ from .._lookup import choose, suggest
 from .._validate import as_nonnegative, as_scalar
 from ..errors import InputError
 
-__all__ = [  # noqa: F822  (ILLUMINANT_NAMES, REFLECTANCE_NAMES: module attributes loaded on access)
+# ILLUMINANT_NAMES and REFLECTANCE_NAMES (`_LAZY_NAMES`, read from colour-science on first access) are public
+# but not listed, so that ``import *`` does not load colour-science.
+__all__ = [
     "DEFAULT_GRID",
     "DEFAULT_OBSERVER",
-    "ILLUMINANT_NAMES",
     "OBSERVERS",
-    "REFLECTANCE_NAMES",
     "SpectralGrid",
     "Spectrum",
     "blackbody",
