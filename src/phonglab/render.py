@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry.camera import generate_rays
 from .display.composite import over
+from .geometry.camera import generate_rays
 from .geometry.trace import GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
@@ -71,8 +71,14 @@ class RenderResult:
     """
 
     rgb: np.ndarray
+    alpha: np.ndarray
+    background: np.ndarray
     aovs: dict[str, np.ndarray] = field(default_factory=dict)
     samples: np.ndarray | None = None
+
+    def over_background(self) -> np.ndarray:
+        """(H, W, 3) float32: the picture as displayed, ``rgb`` composited over ``background``."""
+        return over(self.rgb, self.alpha, self.background)
 
 
 @dataclass(frozen=True)
@@ -139,15 +145,9 @@ def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_term
     return result if with_terms else (result, None)
 
 
-    alpha: np.ndarray
-    background: np.ndarray
 def render(
     scene: Scene,
     *,
-    def over_background(self) -> np.ndarray:
-        """(H, W, 3) float32: the picture as displayed, ``rgb`` composited over ``background``."""
-        return over(self.rgb, self.alpha, self.background)
-
     aovs: bool = False,
     keep_samples: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -173,6 +173,7 @@ def render(
     clamp = settings.model.clamp == "final"
     background = np.asarray(settings.background, dtype=np.float32)
     rgb = np.empty((height, width, 3), np.float32)
+    alpha = np.empty((height, width), np.float32)
     layers = _empty_layers(height, width) if aovs else {}
     kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
     view_axis = np.asarray(scene.camera.view_direction)
@@ -185,6 +186,7 @@ def render(
         if radiance is not None:
             samples[gbuffer.mask] = radiance
         rgb[rows] = samples.mean(axis=2)
+        alpha[rows] = gbuffer.mask.mean(axis=2)
         if terms is not None:
             unclamped = np.empty_like(samples)
             unclamped[...] = background
@@ -222,5 +224,3 @@ def _fill_layers(layers, rows: slice, gbuffer: GBuffer, terms, unclamped, eye, v
     depth = ((gbuffer.P - eye) @ view_axis) * hit
     layers["Z"][rows] = np.where(count > 0, depth.sum(axis=2) / np.maximum(count, 1), np.inf)
     layers["clipped"][rows] = ((unclamped > 1.0).any(axis=-1) & hit).mean(axis=2)
-    alpha = np.empty((height, width), np.float32)
-        alpha[rows] = gbuffer.mask.mean(axis=2)

@@ -25,9 +25,9 @@ __all__ = [
     "PerspectiveCamera",
     "OrthographicCamera",
     "Camera",
-    "generate_rays",
     "exr_world_to_camera",
     "exr_world_to_ndc",
+    "generate_rays",
     "subpixel_offsets",
 ]
 
