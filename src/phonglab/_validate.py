@@ -14,8 +14,13 @@ import numpy as np
 from ._lookup import choose
 from .errors import InputError
 
-__all__ = ["as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_numbers", "as_positive",
-           "as_scalar", "as_string", "as_triple"]
+__all__ = ["FLOAT32_MAX", "as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_numbers",
+           "as_positive", "as_scalar", "as_string", "as_triple"]
+
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+"""The largest magnitude a number may have (≈ 3.4e38): the shading kernel computes in float32."""
+
+_OUT_OF_RANGE = f"must be at most {FLOAT32_MAX:.7g} in magnitude (float32's largest)"
 
 
 def as_numbers(value: object, name: str, length: int) -> tuple[float, ...]:
@@ -34,19 +39,24 @@ def as_numbers(value: object, name: str, length: int) -> tuple[float, ...]:
     Raises
     ------
     InputError
-        If ``value`` is not a sequence of ``length`` real numbers, or a component is NaN or infinite.
+        If ``value`` is not a sequence of ``length`` real numbers, or a component is NaN, infinite or beyond
+        float32's range (`FLOAT32_MAX`).
     """
     reason = f"expected an array of {length} numbers"
     if isinstance(value, (str, bytes)) or not isinstance(value, (Iterable, np.ndarray)):
         raise InputError(reason, key=name, value=value)
     try:
         array = np.asarray(value, dtype=np.float64)
+    except OverflowError:  # an integer beyond float64's range
+        raise InputError(_OUT_OF_RANGE, key=name, value=value) from None
     except (TypeError, ValueError):
         raise InputError(reason, key=name, value=value) from None
-    if array.shape != (length,):
+    if array.shape != (length,) or isinstance(value, np.ndarray) and value.dtype == np.bool_:
         raise InputError(reason, key=name, value=value)
     if not np.all(np.isfinite(array)):
         raise InputError("must be finite", key=name, value=value)
+    if np.any(np.abs(array) > FLOAT32_MAX):
+        raise InputError(_OUT_OF_RANGE, key=name, value=value)
     return tuple(float(c) for c in array)
 
 
@@ -59,19 +69,26 @@ def as_triple(value: object, name: str) -> tuple[float, float, float]:
 def as_direction(value: object, name: str) -> tuple[float, float, float]:
     """Return ``value`` as a unit-length triple; a zero-length vector raises `InputError`."""
     triple = as_triple(value, name)
-    length = math.sqrt(sum(c * c for c in triple))
-    if length == 0.0 or not math.isfinite(length):
+    largest = max(abs(c) for c in triple)
+    if largest == 0.0:
         raise InputError("must be a non-zero direction", key=name, value=value)
-    return (triple[0] / length, triple[1] / length, triple[2] / length)
+    x, y, z = (c / largest for c in triple)  # scaled first: no overflow or underflow in the squares
+    length = math.sqrt(x * x + y * y + z * z)
+    return (x / length, y / length, z / length)
 
 
 def as_scalar(value: object, name: str) -> float:
-    """Return ``value`` as a finite float (``bool`` is rejected)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    """Return ``value`` as a finite float within float32's range, `FLOAT32_MAX` (``bool`` is rejected)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError("expected a number", key=name, value=value)
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond float64's range
+        raise InputError(_OUT_OF_RANGE, key=name, value=value) from None
     if not math.isfinite(number):
         raise InputError("must be finite", key=name, value=value)
+    if abs(number) > FLOAT32_MAX:
+        raise InputError(_OUT_OF_RANGE, key=name, value=value)
     return number
 
 

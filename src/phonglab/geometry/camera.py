@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_scalar, as_triple
+from .._validate import as_positive, as_scalar, as_triple
+from ..errors import InputError
 
 __all__ = [
     "PerspectiveCamera",
@@ -32,6 +33,29 @@ __all__ = [
 ]
 
 
+MIN_FOV = 1e-3
+"""The narrowest field of view, degrees (and 180 − MIN_FOV the widest): the projection divides by tan(fov/2)."""
+
+_MIN_DISTANCE = 1e-6
+"""The least distance from position to look_at, relative to max(1, |position|)."""
+
+
+def _norm(vector: object) -> float:
+    """Euclidean length of a float64 vector, without overflow or underflow in the squares."""
+    array = np.asarray(vector, dtype=np.float64)
+    largest = float(np.max(np.abs(array)))
+    return 0.0 if largest == 0.0 else largest * float(np.linalg.norm(array / largest))
+
+
+def _unit(vector: np.ndarray) -> np.ndarray | None:
+    """``vector`` scaled to unit length, or None for a zero (or non-finite) vector."""
+    largest = float(np.max(np.abs(vector)))
+    if not 0.0 < largest < math.inf:
+        return None
+    scaled = vector / largest
+    return scaled / np.linalg.norm(scaled)
+
+
 class _CameraFrame:
     """Shared frame construction for cameras defined by position, look_at and up."""
 
@@ -40,30 +64,31 @@ class _CameraFrame:
     up: tuple[float, float, float]
 
     def _validate_frame(self) -> None:
+        """Check position, look_at and up; raises `InputError` keyed by the offending parameter."""
         position = as_triple(self.position, "position")
         look_at = as_triple(self.look_at, "look_at")
         up = as_triple(self.up, "up")
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "look_at", look_at)
         object.__setattr__(self, "up", up)
-        forward = np.subtract(look_at, position)
-        if not np.any(forward):
-            raise ValueError(f"look_at must differ from position, got look_at={look_at!r}")
-        up_length = np.linalg.norm(up)
-        if up_length == 0.0:
-            raise ValueError(f"up must be a non-zero vector, got {up!r}")
-        sine = np.linalg.norm(np.cross(forward / np.linalg.norm(forward), np.divide(up, up_length)))
-        if sine < 1e-9:
-            raise ValueError(
-                f"up must not be parallel to the view direction "
-                f"{tuple(float(c) for c in forward)!r}, got {up!r}"
-            )
+        offset = np.subtract(look_at, position)  # float64: no overflow for float32-range inputs
+        forward = _unit(offset)
+        if forward is None or _norm(offset) <= _MIN_DISTANCE * max(1.0, _norm(position)):
+            raise InputError(f"must be farther from position {position!r} than {_MIN_DISTANCE:g} × max(1, "
+                             "|position|) (the view direction is lost to rounding)", key="look_at", value=look_at)
+        unit_up = _unit(np.asarray(up))
+        if unit_up is None:
+            raise InputError("must be a non-zero vector", key="up", value=up)
+        if np.linalg.norm(np.cross(forward, unit_up)) < 1e-9:
+            raise InputError(f"must not be parallel to the view direction {tuple(float(c) for c in forward)!r}",
+                             key="up", value=up)
 
     @property
     def view_direction(self) -> np.ndarray:
         """Unit world-space direction the camera looks along, shape (3,)."""
-        forward = np.subtract(self.look_at, self.position)
-        return forward / np.linalg.norm(forward)
+        forward = _unit(np.subtract(self.look_at, self.position))
+        assert forward is not None  # checked by _validate_frame
+        return forward
 
     @property
     def world_from_camera(self) -> np.ndarray:
@@ -97,7 +122,7 @@ class PerspectiveCamera(_CameraFrame):
     up : array_like, shape (3,)
         World direction that appears upwards; must not be parallel to the view direction.
     fov : float
-        Full **vertical** field of view in degrees, ``0 < fov < 180``.
+        Full **vertical** field of view in degrees, in [`MIN_FOV`, 180 − `MIN_FOV`].
     """
 
     position: tuple[float, float, float]
@@ -108,8 +133,8 @@ class PerspectiveCamera(_CameraFrame):
     def __post_init__(self) -> None:
         self._validate_frame()
         fov = as_scalar(self.fov, "fov")
-        if not 0.0 < fov < 180.0:
-            raise ValueError(f"fov must lie strictly between 0 and 180 degrees, got {self.fov!r}")
+        if not MIN_FOV <= fov <= 180.0 - MIN_FOV:
+            raise InputError(f"must be in [{MIN_FOV:g}, {180 - MIN_FOV:g}] degrees", key="fov", value=self.fov)
         object.__setattr__(self, "fov", fov)
 
 
@@ -126,7 +151,7 @@ class OrthographicCamera(_CameraFrame):
     up : array_like, shape (3,)
         World direction that appears upwards; must not be parallel to the view direction.
     height : float
-        Height of the view rectangle in world units, ``> 0``; its width is
+        Height of the view rectangle in world units, more than 1e-6 × max(1, |position|); its width is
         ``height * width / height_px``.
     """
 
@@ -137,9 +162,10 @@ class OrthographicCamera(_CameraFrame):
 
     def __post_init__(self) -> None:
         self._validate_frame()
-        height = as_scalar(self.height, "height")
-        if not height > 0.0:
-            raise ValueError(f"height must be positive, got {self.height!r}")
+        height = as_positive(self.height, "height")
+        if height <= _MIN_DISTANCE * max(1.0, _norm(self.position)):
+            raise InputError(f"must be more than {_MIN_DISTANCE:g} × max(1, |position|) (the rays would be "
+                             "lost to rounding)", key="height", value=self.height)
         object.__setattr__(self, "height", height)
 
 

@@ -8,6 +8,7 @@ Objects are frozen value objects; each carries a :class:`Transform` whose :attr:
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,6 +71,17 @@ def _rotation_xyz(degrees: tuple[float, float, float]) -> np.ndarray:
     return rz @ ry @ rx
 
 
+_LARGEST_COORDINATE = float(np.finfo(np.float32).max)
+"""The largest magnitude of a mesh coordinate (the kernel and the triangle tracer compute in float32)."""
+
+_SMALLEST_SCALE = 1.0 / _LARGEST_COORDINATE
+"""The least magnitude of a scale factor: the inverse transform divides by it."""
+
+_LARGEST_MERGED = 1e10
+"""The largest coordinate of a mesh whose coincident vertices are merged: trimesh compares them as int64
+multiples of 1e-8."""
+
+
 @dataclass(frozen=True)
 class Transform:
     """Placement of an object: scale, then rotate, then translate.
@@ -101,8 +113,9 @@ class Transform:
         if np.ndim(scale) == 0:
             scale = (scale, scale, scale)
         scale = as_triple(scale, "scale")
-        if any(c == 0.0 for c in scale):
-            raise InputError("must be non-zero", key="scale", value=self.scale)
+        if any(abs(c) < _SMALLEST_SCALE for c in scale):
+            raise InputError(f"must be non-zero, at least {_SMALLEST_SCALE:.7g} in magnitude (1 / scale must fit "
+                             "float32)", key="scale", value=self.scale)
         object.__setattr__(self, "scale", scale)
 
     @property
@@ -288,8 +301,13 @@ class Mesh:
 
     def __post_init__(self) -> None:
         vertices = np.array(self.vertices, dtype=np.float64)
-        if vertices.ndim != 2 or vertices.shape[1] != 3 or not np.all(np.isfinite(vertices)):
-            raise InputError("must be a finite (V, 3) array", key="vertices", value=f"shape {vertices.shape}")
+        if vertices.ndim != 2 or vertices.shape[1] != 3:
+            raise InputError("must be a (V, 3) array", key="vertices", value=f"shape {vertices.shape}")
+        bad = ~np.all(np.abs(vertices) <= _LARGEST_COORDINATE, axis=1)  # NaN too
+        if bad.any():
+            raise InputError(f"{int(bad.sum())} of {len(vertices)} vertices are NaN, infinite or beyond float32's "
+                             f"range, the first is vertex {int(np.argmax(bad))}", key="vertices",
+                             value=vertices[np.argmax(bad)].tolist())
         faces = np.asarray(self.faces)
         if faces.ndim != 2 or faces.shape[1] != 3 or not np.issubdtype(faces.dtype, np.integer):
             raise InputError("must be an integer (F, 3) array", key="faces",
@@ -337,6 +355,32 @@ def _area_weighted_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarra
     return normalised(normals)
 
 
+def _joined(scene):
+    """One ``trimesh.Trimesh`` of every triangle mesh in ``scene``, placed by the scene graph.
+
+    trimesh loads an OBJ with several ``usemtl`` groups as a scene of one mesh per group, and its own
+    concatenation (``force="mesh"``) drops the normals read from the file. Here each group's file normals
+    are kept (taken through the inverse transpose of its placement) when every group has them.
+    """
+    import trimesh
+
+    vertices, faces, normals = [], [], []
+    for node in scene.graph.nodes_geometry:
+        matrix, name = scene.graph[node]
+        geometry = scene.geometry[name]
+        if not isinstance(geometry, trimesh.Trimesh):
+            continue
+        linear, offset = matrix[:3, :3], matrix[:3, 3]
+        faces.append(np.asarray(geometry.faces) + sum(len(v) for v in vertices))
+        vertices.append(np.asarray(geometry.vertices) @ linear.T + offset)
+        if "vertex_normals" in geometry._cache:  # normals read from the file (see load_mesh)
+            normals.append(np.asarray(geometry.vertex_normals) @ np.linalg.inv(linear))
+    if not vertices:
+        return trimesh.Trimesh()
+    kept = np.concatenate(normals) if len(normals) == len(vertices) else None
+    return trimesh.Trimesh(np.concatenate(vertices), np.concatenate(faces), vertex_normals=kept, process=False)
+
+
 def load_mesh(
     path: str | os.PathLike,
     smooth: bool = True,
@@ -373,9 +417,12 @@ def load_mesh(
     if not path.is_file():
         raise ValueError(f"{path}: mesh file does not exist")
     try:
-        loaded = trimesh.load(path, process=False)
-        if not isinstance(loaded, trimesh.Trimesh):
-            loaded = trimesh.load(path, force="mesh", process=False)
+        # trimesh's numpy warnings on NaN/inf coordinates would reach stderr; Mesh reports those vertices
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            loaded = trimesh.load(path, process=False)
+            if isinstance(loaded, trimesh.Scene):  # one geometry per OBJ `usemtl` group, or a glTF scene
+                loaded = _joined(loaded)
     except Exception as error:  # trimesh raises many types for unreadable input
         raise ValueError(f"{path}: cannot read a mesh ({error})") from error
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
@@ -385,7 +432,7 @@ def load_mesh(
     normals = None
     if "vertex_normals" in loaded._cache:
         normals = np.asarray(loaded.vertex_normals)
-    else:
+    elif np.all(np.abs(loaded.vertices) < _LARGEST_MERGED):  # else unmerged (Mesh names NaN/inf vertices)
         loaded.merge_vertices()
     return Mesh(
         np.asarray(loaded.vertices),

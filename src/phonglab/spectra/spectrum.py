@@ -42,6 +42,8 @@ from ..errors import InputError
 __all__ = [
     "DEFAULT_GRID",
     "DEFAULT_OBSERVER",
+    "MAX_BLACKBODY",
+    "MIN_STEP",
     "OBSERVERS",
     "SpectralGrid",
     "Spectrum",
@@ -83,6 +85,13 @@ def _cmfs(start: float, end: float, step: float, observer: str) -> np.ndarray:
     return values
 
 
+MIN_STEP = 0.1
+"""The finest wavelength step, nm: at most 4,701 samples from 360 to 830 nm (finer grids only cost memory)."""
+
+MAX_BLACKBODY = 1e15
+"""The hottest blackbody, K: beyond it ``exp(hc/λkT) − 1`` loses its digits to rounding in Planck's law."""
+
+
 @dataclass(frozen=True)
 class SpectralGrid:
     """The wavelengths spectra are sampled on, and the observer they are integrated against.
@@ -92,7 +101,7 @@ class SpectralGrid:
     start, end
         First and last wavelength, nm; within the colour matching functions' 360–830 nm.
     step
-        Interval size in nm; (end − start) must be a whole number of steps.
+        Interval size in nm, at least `MIN_STEP`; (end − start) must be a whole number of steps.
     observer
         ``"CIE 1931 2 Degree Standard Observer"`` (default) or ``"CIE 1964 10 Degree Standard Observer"``, or
         an alias from `OBSERVERS` (``"1931"``, ``"10°"`` …); stored as colour-science's name.
@@ -107,8 +116,8 @@ class SpectralGrid:
         start = as_scalar(self.start, "start")
         end = as_scalar(self.end, "end")
         step = as_scalar(self.step, "step")
-        if step <= 0:
-            raise InputError("must be > 0 nm", key="step", value=self.step)
+        if step < MIN_STEP:
+            raise InputError(f"must be >= {MIN_STEP:g} nm", key="step", value=self.step)
         if not 360.0 <= start < 830.0:
             raise InputError("must satisfy 360 <= start < 830 nm", key="start", value=self.start)
         if not start < end <= 830.0:
@@ -268,8 +277,9 @@ def blackbody(temperature: float, grid: SpectralGrid = DEFAULT_GRID, intensity: 
               normalise: bool = True) -> Spectrum:
     """Planck's law at ``temperature`` K (colour-science's ``sd_blackbody``), at unit luminance by default."""
     kelvin = as_scalar(temperature, "blackbody: temperature")
-    if not kelvin > 0:
-        raise InputError("temperature must be > 0 K", key="blackbody", value=temperature)
+    if not 0 < kelvin <= MAX_BLACKBODY:
+        raise InputError(f"temperature must be > 0 K and at most {MAX_BLACKBODY:g} K", key="blackbody",
+                         value=temperature)
     sd = colour_science().sd_blackbody(kelvin, grid.shape)
     values = np.array(sd.values, dtype=np.float64)
     if normalise:  # the absolute spectral radiance (W sr⁻¹ m⁻³) spans many orders of magnitude
