@@ -94,7 +94,7 @@ BAD = [
     ({"render": dict(BASE["render"], colour_space="AdobeRGB")}, "render.colour_space", None, r"."),
     ({"render": dict(BASE["render"], spectral={"upsampling": "Smits 1999"})}, "render.spectral.upsampling",
      "Smits 1999", r"^must be one of"),
-    ({"render": dict(BASE["render"], spectral={"step": 0})}, "render.spectral.step", 0, r"^must be > 0"),
+    ({"render": dict(BASE["render"], spectral={"step": 0})}, "render.spectral.step", 0, r"^must be >= 0.1"),
     ({"render": dict(BASE["render"], spectral={"white": [1, 1, 1]})}, "render.spectral.white", [1, 1, 1],
      r"^expected a spectrum$"),
     ({"render": dict(BASE["render"], spectral={"white": {"blackbody": -5}})}, "render.spectral.white.blackbody",

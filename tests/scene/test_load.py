@@ -1,6 +1,7 @@
 """Scene files: loading, presets, relative paths, key-path errors as data, GL limits at load time."""
 
 import re
+import warnings
 
 import pytest
 
@@ -133,7 +134,7 @@ BAD = [
     (MINIMAL + "\n[extra]\nx = 1\n", "extra", NO_VALUE, r"unknown section$"),
     (MINIMAL + "\n[render]\nclamp = \"sometimes\"\n", "render.clamp", "sometimes",
      r"must be one of 'none', 'final'$"),
-    (MINIMAL + "\n[render.spectral]\nstep = -5\n", "render.spectral.step", -5, r"must be > 0"),
+    (MINIMAL + "\n[render.spectral]\nstep = -5\n", "render.spectral.step", -5, r"must be >= 0.1"),
     (MINIMAL + '\n[render.spectral]\nstep = "fine"\n', "render.spectral.step", "fine", r"expected a number$"),
 ]
 
@@ -229,3 +230,101 @@ def test_not_utf8(tmp_path):
     path.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(SceneError, match="scene.toml: not a UTF-8 text file"):
         load_scene(path)
+
+
+class TestHostileSceneFiles:
+    """Issue 13's scene-file reproducers, one test each: a SceneError at load time with the file, key and value."""
+
+    def load_error(self, tmp_path, text, overrides=None):
+        with pytest.raises(SceneError) as caught:
+            load_scene(write(tmp_path, text), overrides)
+        return caught.value
+
+    def test_deeply_nested_array_is_a_syntax_error(self, tmp_path):
+        error = self.load_error(tmp_path, "a = " + "[" * 3000 + "]" * 3000 + "\n" + MINIMAL)
+        assert str(error).startswith("scene.toml: TOML syntax error")
+
+    def test_nesting_the_parser_reads_is_refused_at_its_key(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL.replace("diffuse = [1, 0, 0]", "diffuse = " + "[" * 40 + "]" * 40))
+        assert error.key.startswith("materials.red.diffuse") and "nested more than 32 deep" in error.reason
+
+    def test_integer_beyond_float_range(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL + "radius = 1" + "0" * 400 + "\n")
+        assert (error.key, error.value) == ("objects[0].radius", 10**400) and "float32" in error.reason
+
+    def test_exposure_1e308_with_reinhard(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL + '[output]\nexposure = 1e308\ndisplay = "reinhard"\n')
+        assert (error.key, error.value) == ("output.exposure", 1e308)
+
+    def test_exposure_beyond_64_ev(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL + "[output]\nexposure = 200\n")
+        assert (error.key, error.reason) == ("output.exposure", "must be <= 64")
+
+    @pytest.mark.parametrize("emission", ["[1e6, 1e30, 1e300]", "[1e6, 1e30, 1]"])
+    def test_emission_whose_products_overflow_float32(self, tmp_path, emission):
+        error = self.load_error(tmp_path, MINIMAL.replace("diffuse = [1, 0, 0]", f"emission = {emission}"))
+        assert error.key == "materials.red.emission"
+
+    def test_light_colour_1e300(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL.replace("position = [0, 2, 2]",
+                                                          "position = [0, 2, 2]\ndiffuse = [1e300, 1e300, 1e300]"))
+        assert error.key == "lights[0].diffuse"
+
+    def test_spectrum_intensity_beyond_the_colour_limit(self, tmp_path):
+        text = MINIMAL.replace("[camera]", '[render]\nmode = "spectral"\n[camera]').replace(
+            "diffuse = [1, 0, 0]", 'emission = {illuminant = "D65", intensity = 1e20}')
+        error = self.load_error(tmp_path, text)
+        assert error.key == "materials.red.emission" and "at most 1e+18" in error.reason
+
+    def test_up_parallel_to_the_view_after_overrides(self, tmp_path):
+        text = MINIMAL.replace("position = [0, 0, 5]", "position = [0, 5, 0]")
+        error = self.load_error(tmp_path, text, {("render", "width"): 8})
+        assert (error.source, error.key) == ("scene.toml (with command-line options)", "camera.up")
+        assert error.reason.startswith("must not be parallel to the view direction (0.0, -1.0, 0.0)")
+
+    @pytest.mark.parametrize("vertex", ["inf 0 0", "nan 0 0", "1e39 0 0"])
+    def test_mesh_vertex_not_finite(self, tmp_path, vertex):
+        (tmp_path / "m.obj").write_text(f"v {vertex}\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            error = self.load_error(tmp_path, MINIMAL + '[[objects]]\ntype = "mesh"\npath = "m.obj"\n'
+                                    'material = "red"\n')
+        assert not caught, [str(w.message) for w in caught]  # trimesh's RuntimeWarning stays inside
+        assert error.key == "objects[1].vertices" and error.reason.startswith("1 of 3 vertices are NaN, infinite")
+
+    def test_degenerate_camera(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL.replace("position = [0, 0, 5]",
+                                                          "position = [0, 0, 0]\nlook_at = [0, 0, 1e-320]"))
+        assert (error.key, error.value) == ("camera.look_at", (0.0, 0.0, 1e-320))
+
+    def test_camera_position_1e300_names_the_position(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL.replace("position = [0, 0, 5]", "position = [0, 0, 1e300]"))
+        assert error.key == "camera.position" and "float32" in error.reason
+
+    @pytest.mark.parametrize("samples", ["[[780, 1], [360, 1]]", "[[360, 1], [360, 1], [830, 1]]"])
+    def test_inline_spectrum_unsorted_or_repeated(self, tmp_path, samples):
+        text = MINIMAL.replace("[camera]", '[render]\nmode = "spectral"\n[camera]').replace(
+            "diffuse = [1, 0, 0]", f"diffuse = {{samples = {samples}}}")
+        error = self.load_error(tmp_path, text)
+        assert error.key == "materials.red.diffuse" and "wavelengths must increase" in error.reason
+
+    def test_csv_spectrum_repeated_wavelength(self, tmp_path):
+        (tmp_path / "s.csv").write_text("360,1\n500,1\n500,2\n830,1\n")
+        text = MINIMAL.replace("[camera]", '[render]\nmode = "spectral"\n[camera]').replace(
+            "diffuse = [1, 0, 0]", 'diffuse = {csv = "s.csv"}')
+        error = self.load_error(tmp_path, text)
+        assert error.key.startswith("materials.red.diffuse") and "wavelengths must increase" in str(error)
+
+    def test_grid_step_too_fine(self, tmp_path):
+        error = self.load_error(tmp_path, MINIMAL + "[render.spectral]\nstep = 1e-9\n")
+        assert (error.key, error.value) == ("render.spectral.step", 1e-9)
+
+    def test_override_inside_a_value_that_is_not_a_table(self, tmp_path):
+        error = self.load_error(tmp_path, "render = [1]\n" + MINIMAL, {("render", "width"): 8})
+        assert (error.key, error.value) == ("render", [1])
+
+    def test_sha256_of_a_dict_ignores_key_order(self):
+        one = {"camera": {"position": [0, 0, 5], "fov": 40}, "render": {"width": 8, "height": 4}}
+        two = {"render": {"height": 4, "width": 8}, "camera": {"fov": 40, "position": [0, 0, 5]}}
+        assert scene_from_dict(one).sha256 == scene_from_dict(two).sha256
+        assert scene_from_dict(one).sha256 != scene_from_dict({**one, "render": {"width": 9, "height": 4}}).sha256

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from phonglab import PointLight, SpotLight, light_from_gl
-from phonglab.errors import NO_VALUE, InputError
+from phonglab.errors import NO_VALUE, InputError, SceneError
 from phonglab.geometry.camera import OrthographicCamera, PerspectiveCamera
 from phonglab.scene import SCHEMA, OutputSettings, RenderSettings, json_schema, scene_from_dict
 from phonglab.scene.schema import REQUIRED, Field, default_of, read_table
@@ -142,3 +142,66 @@ class TestAovLayout:
     def test_json_schema_enum(self):
         aovs = json_schema()["properties"]["output"]["properties"]["aovs"]
         assert aovs["enum"] == ["layers", "parts"] and aovs["default"] == "layers"
+
+
+class TestJSONSchemaStatesTheConstraints:
+    """A real validator (jsonschema) rejects what the loader rejects, from the schema's own keywords."""
+
+    jsonschema = pytest.importorskip("jsonschema")
+    BASE = {"camera": {"position": [0, 0, 5]}, "materials": {"m": {}},
+            "lights": [{"type": "spot", "position": [0, 2, 0], "direction": [0, -1, 0]}],
+            "objects": [{"type": "sphere", "material": "m"}]}
+
+    def validator(self):
+        schema = json_schema()
+        self.jsonschema.Draft202012Validator.check_schema(schema)
+        return self.jsonschema.Draft202012Validator(schema)
+
+    def with_value(self, path, value):
+        document = json.loads(json.dumps(self.BASE))
+        node = document
+        for step in path[:-1]:
+            node = node.setdefault(step, {}) if isinstance(step, str) else node[step]
+        node[path[-1]] = value
+        return document
+
+    def test_the_base_document_is_valid_for_both(self):
+        assert self.validator().is_valid(self.BASE)
+        scene_from_dict(self.BASE)
+
+    @pytest.mark.parametrize(
+        ("path", "value"),
+        [
+            (("lights", 0, "cutoff"), 120),
+            (("lights", 0, "cutoff"), -1),
+            (("objects", 0, "radius"), -1.0),
+            (("objects", 0, "radius"), 0.0),
+            (("camera", "fov"), 180),
+            (("camera", "fov"), 0),
+            (("render", "width"), 0),
+            (("render", "spectral", "step"), 0.01),
+            (("render", "spectral", "end"), 900),
+            (("output", "exposure"), 1e308),
+            (("output", "png", "bits"), 12),
+            (("output", "display"), "bogus"),
+            (("materials", "m", "shininess"), -1),
+            (("materials", "m", "diffuse"), [1e300, 0, 0]),
+            (("lights", 0, "attenuation"), [-1, 0, 0]),
+            (("camera", "position"), [0, 0, 1e300]),
+        ],
+    )
+    def test_validator_and_loader_both_reject(self, path, value):
+        document = self.with_value(path, value)
+        assert not self.validator().is_valid(document)
+        with pytest.raises(SceneError):
+            scene_from_dict(document)
+
+    @pytest.mark.parametrize(
+        ("path", "value"),
+        [(("lights", 0, "cutoff"), 180), (("lights", 0, "cutoff"), 90), (("camera", "fov"), 179.5),
+         (("output", "exposure"), -64), (("objects", 0, "radius"), 1e-30)],
+    )
+    def test_validator_and_loader_both_accept_the_limits(self, path, value):
+        document = self.with_value(path, value)
+        assert self.validator().is_valid(document)
+        scene_from_dict(document)

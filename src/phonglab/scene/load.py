@@ -15,6 +15,8 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._lookup import choose, suggest
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
@@ -26,7 +28,7 @@ from ..model.materials import GL_MATERIALS, Material
 from ..spaces import working_space
 from ..spectra import Colorimetry, SpectralGrid, SpectralLight, SpectralMaterial, Spectrum, rgb_of
 from .colours import SpectrumSpec, resolve_colour
-from .schema import MODEL_FLAGS, SCHEMA, SECTIONS, json_schema, read_table
+from .schema import MAX_COLOUR, MAX_DEPTH, MODEL_FLAGS, SCHEMA, SECTIONS, json_schema, read_table
 from .types import OutputSettings, RenderSettings, Scene, SpectralScene
 
 __all__ = ["DEFAULT_SCENE", "SCHEMA", "Scene", "SceneError", "json_schema", "load_scene", "scene_from_dict"]
@@ -85,6 +87,10 @@ class _Context:
             resolved = resolve_colour(value, role, self.colorimetry.grid, self.folder)
         except InputError as error:
             raise self.located(error, where) from None
+        largest = float(np.max(np.abs(resolved.values if isinstance(resolved, Spectrum) else resolved)))
+        if largest > MAX_COLOUR:
+            raise self.error(where, f"must be at most {MAX_COLOUR:g} in magnitude (a light's and a material's "
+                             "product must fit float32)", largest)
         if self.spectral and not isinstance(resolved, Spectrum):
             upsample = self.colorimetry.reflectance_from_RGB if role == "reflectance" else \
                 self.colorimetry.light_from_RGB
@@ -308,6 +314,28 @@ def _check_gl_limits(model: LightModel, materials: tuple[tuple[str, Material], .
         context.build(model.check_light, f"lights[{index}]", light=light)
 
 
+def _check_depth(data: Mapping[str, Any], context: _Context) -> None:
+    """Refuse tables and arrays nested deeper than `MAX_DEPTH` (the deepest scene key is 5 levels down)."""
+    pending: list[tuple[object, str, int]] = [(data, "", 0)]
+    while pending:
+        value, where, depth = pending.pop()
+        if depth > MAX_DEPTH:
+            raise context.error(where, f"tables and arrays nested more than {MAX_DEPTH} deep")
+        if isinstance(value, Mapping):
+            pending.extend((item, f"{where}.{key}" if where else str(key), depth + 1) for key, item in value.items())
+        elif isinstance(value, (list, tuple)):
+            pending.extend((item, f"{where}[{index}]", depth + 1) for index, item in enumerate(value))
+
+
+def _canonical(value: object) -> object:
+    """``value`` with every table's keys sorted (a dict's hash must not depend on its key order)."""
+    if isinstance(value, Mapping):
+        return [(str(key), _canonical(item)) for key, item in sorted(value.items(), key=lambda kv: str(kv[0]))]
+    if isinstance(value, (list, tuple)):
+        return [_canonical(item) for item in value]
+    return value
+
+
 def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: Path | None = None,
                     sha256: str | None = None, source: Path | None = None) -> Scene:
     """Validate a scene given as a dict (the TOML document's structure).
@@ -333,6 +361,7 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     context = _Context(label, folder or Path.cwd())
     if not isinstance(data, Mapping):
         raise context.error(None, "expected a table of sections", data)
+    _check_depth(data, context)
     for key in data:
         if key not in SECTIONS:
             raise context.error(key, f"unknown section{suggest(key, SECTIONS)}")
@@ -344,7 +373,7 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     objects = _objects(data.get("objects"), materials, context)
     output = _output(data.get("output"), context)
     if sha256 is None:
-        sha256 = hashlib.sha256(repr(sorted(data.items(), key=lambda kv: kv[0])).encode()).hexdigest()
+        sha256 = hashlib.sha256(repr(_canonical(data)).encode()).hexdigest()
     spectral = None
     if render.mode == "spectral":
         ambient = global_ambient if global_ambient is not None else render.model.global_ambient
@@ -360,11 +389,13 @@ def load_scene(path: str | Path, overrides: Mapping[tuple[str, ...], object] | N
     """
     path = Path(path)
     data, content = read_toml(path, "scene", SceneError)
+    label = f"{path.name} (with command-line options)" if overrides else path.name
     for keys, value in (overrides or {}).items():
         table = data
-        for name in keys[:-1]:
+        for depth, name in enumerate(keys[:-1], start=1):
             table = table.setdefault(name, {})
+            if not isinstance(table, dict):  # the option cannot be set inside a value that is not a table
+                raise SceneError("expected a table", key=".".join(keys[:depth]), value=table, source=label)
         table[keys[-1]] = value
-    label = f"{path.name} (with command-line options)" if overrides else path.name
     return scene_from_dict(data, label=label, folder=path.resolve().parent,
                            sha256=hashlib.sha256(content).hexdigest(), source=path)

@@ -14,24 +14,46 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Final
 
+import numpy as np
+
 from .._lookup import suggest
-from .._validate import as_choice, as_flag, as_integer, as_numbers, as_scalar, as_string
+from .._validate import FLOAT32_MAX, as_choice, as_flag, as_integer, as_numbers, as_scalar, as_string
 from ..display import DISPLAYS, ENCODINGS
 from ..errors import InputError
-from ..geometry.camera import OrthographicCamera, PerspectiveCamera
+from ..geometry.camera import MIN_FOV, OrthographicCamera, PerspectiveCamera
 from ..geometry.objects import Plane, Transform, load_mesh
 from ..model.light_model import CLAMP_MODES, LIGHT_MODEL_PRESETS, SPECULAR_MODELS
-from ..model.lights import DirectionalLight, PointLight, SpotLight, light_from_gl
+from ..model.lights import GL_SPOT_EXPONENT_MAX, NO_CUTOFF, DirectionalLight, PointLight, SpotLight, light_from_gl
 from ..model.materials import GL_MATERIALS, Material
 from ..spaces import CHROMATIC_ADAPTATION_TRANSFORMS
 from ..spectra import OBSERVERS, RGB_TO_SPECTRUM_METHODS, Colorimetry, SpectralGrid
+from ..spectra.spectrum import MAX_BLACKBODY, MIN_STEP
 from .colours import parse_colour
 from .types import OutputSettings, RenderSettings
 
-__all__ = ["REQUIRED", "SCHEMA", "SECTIONS", "Field", "default_of", "field_of", "json_schema", "read_table"]
+__all__ = ["MAX_COLOUR", "MAX_DEPTH", "MAX_EXPOSURE", "MIN_WHITE", "REQUIRED", "SCHEMA", "SECTIONS", "Field",
+           "default_of", "field_of", "json_schema", "read_table"]
 
 REQUIRED: Final = object()
 """The default of a key that must be given."""
+
+MAX_COLOUR: Final = 1e18
+"""The largest magnitude of a colour component or spectrum value: the product of a light's and a material's
+stays far inside float32's range (3.4e38), with room for sums over many lights."""
+
+MAX_EXPOSURE: Final = 64.0
+"""The largest exposure magnitude, EV: 2⁶⁴ ≈ 1.8e19, far beyond any picture's needs."""
+
+MIN_WHITE: Final = float(np.finfo(np.float32).tiny)
+"""The least ``output.white`` (≈ 1.2e-38, float32's smallest normal): Reinhard divides by it twice."""
+
+MAX_DEPTH: Final = 32
+"""The deepest nesting of tables and arrays in a scene (its own keys go 5 levels down)."""
+
+_POSITIVE: Final = {"exclusiveMinimum": 0.0}
+_NONNEGATIVE: Final = {"minimum": 0.0}
+_CUTOFF: Final = {"anyOf": [{"minimum": 0.0, "maximum": 90.0}, {"const": NO_CUTOFF}]}
+_EXPOSURE: Final = {"minimum": -MAX_EXPOSURE, "maximum": MAX_EXPOSURE}
 
 
 @dataclass(frozen=True)
@@ -50,6 +72,12 @@ class Field:
         The values allowed (matched case-insensitively, stored as written here); empty for any.
     minimum
         The smallest value allowed (``integer`` keys only).
+    bounds
+        JSON Schema range keywords (``minimum``, ``maximum``, ``exclusiveMinimum``, ``exclusiveMaximum``) for a
+        number, or for each number of a vector; the loader checks them and the JSON Schema states them.
+    constraints
+        Further JSON Schema keywords, stated for editors only (the value object checks them), e.g. the
+        cut-off's ``anyOf`` of [0, 90] and 180.
     """
 
     kind: str
@@ -57,6 +85,8 @@ class Field:
     description: str
     choices: tuple[str, ...] = ()
     minimum: int | None = None
+    bounds: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    constraints: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     def check(self, value: object, key: str) -> Any:
         """Return ``value`` checked against this field (as given, or canonical for a choice).
@@ -70,7 +100,25 @@ class Field:
             as_integer(value, key, self.minimum)
             return value
         checked = KINDS[self.kind](value, key)
+        if self.bounds and self.kind != "colour":
+            _check_bounds(checked, key, self.bounds)
         return as_choice(checked, key, self.choices) if self.choices else checked
+
+
+_BOUND_TESTS: dict[str, tuple[str, Callable[[float, float], bool]]] = {
+    "minimum": (">=", lambda x, b: x >= b), "maximum": ("<=", lambda x, b: x <= b),
+    "exclusiveMinimum": (">", lambda x, b: x > b), "exclusiveMaximum": ("<", lambda x, b: x < b),
+}
+
+
+def _check_bounds(value: Any, key: str, bounds: Mapping[str, float]) -> None:
+    """Raise `InputError` keyed ``key`` unless the number ``value`` (or each number of it) is within ``bounds``."""
+    numbers = [value] if isinstance(value, (int, float)) else list(value)
+    for keyword, bound in bounds.items():
+        symbol, test = _BOUND_TESTS[keyword]
+        if not all(test(float(number), bound) for number in numbers):
+            each = "" if isinstance(value, (int, float)) else "each number "
+            raise InputError(f"{each}must be {symbol} {bound:g}", key=key, value=value)
 
 
 def default_of(owner: Callable[..., Any], name: str) -> Any:
@@ -219,7 +267,7 @@ def _material_term(term: str, symbol: str) -> Field:
 
 
 _ATTENUATION = {"attenuation": field_of(PointLight, "attenuation", "vec3",
-                                        "(k_c, k_l, k_q): 1/(k_c + k_l d + k_q d²)")}
+                                        "(k_c, k_l, k_q): 1/(k_c + k_l d + k_q d²)", bounds=_NONNEGATIVE)}
 
 
 def _gl_light() -> dict[str, Field]:
@@ -230,11 +278,14 @@ def _gl_light() -> dict[str, Field]:
         "type": F("string", REQUIRED, "gl"),
         "position": gl("position", "vec4", "GL_POSITION (x, y, z, w); w = 0: towards the light"),
         "spot_direction": gl("spot_direction", "vec3", "GL_SPOT_DIRECTION"),
-        "spot_exponent": gl("spot_exponent", "number", "GL_SPOT_EXPONENT, [0, 128]"),
-        "spot_cutoff": gl("spot_cutoff", "number", "GL_SPOT_CUTOFF, [0, 90] or 180"),
-        "constant_attenuation": gl("constant_attenuation", "number", "GL_CONSTANT_ATTENUATION"),
-        "linear_attenuation": gl("linear_attenuation", "number", "GL_LINEAR_ATTENUATION"),
-        "quadratic_attenuation": gl("quadratic_attenuation", "number", "GL_QUADRATIC_ATTENUATION"),
+        "spot_exponent": gl("spot_exponent", "number", "GL_SPOT_EXPONENT, [0, 128]",
+                            constraints={"minimum": 0.0, "maximum": GL_SPOT_EXPONENT_MAX}),
+        "spot_cutoff": gl("spot_cutoff", "number", "GL_SPOT_CUTOFF, [0, 90] or 180", constraints=_CUTOFF),
+        "constant_attenuation": gl("constant_attenuation", "number", "GL_CONSTANT_ATTENUATION",
+                                   bounds=_NONNEGATIVE),
+        "linear_attenuation": gl("linear_attenuation", "number", "GL_LINEAR_ATTENUATION", bounds=_NONNEGATIVE),
+        "quadratic_attenuation": gl("quadratic_attenuation", "number", "GL_QUADRATIC_ATTENUATION",
+                                    bounds=_NONNEGATIVE),
         "ambient": gl("ambient", "colour", "GL_AMBIENT"),
         "diffuse": gl("diffuse", "colour", "GL_DIFFUSE (default white for index 0, else black)"),
         "specular": gl("specular", "colour", "GL_SPECULAR (default white for index 0, else black)"),
@@ -246,8 +297,8 @@ def _render() -> dict[str, Any]:
     def render(name: str, kind: str, description: str, **options: Any) -> Field:
         return field_of(RenderSettings, name, kind, description, **options)
 
-    def grid(name: str, description: str) -> Field:
-        return field_of(SpectralGrid, name, "number", description)
+    def grid(name: str, description: str, **bounds: float) -> Field:
+        return field_of(SpectralGrid, name, "number", description, bounds=bounds)
 
     return {
         "width": render("width", "integer", "Picture width in pixels", minimum=1),
@@ -260,9 +311,9 @@ def _render() -> dict[str, Any]:
         "mode": render("mode", "string", "rgb, or spectral: colours as sampled spectra", choices=("rgb", "spectral")),
         **_MODEL_FLAGS,
         "spectral": {
-            "start": grid("start", "First wavelength, nm"),
-            "end": grid("end", "Last wavelength, nm"),
-            "step": grid("step", "Wavelength step, nm"),
+            "start": grid("start", "First wavelength, nm", minimum=360.0, exclusiveMaximum=830.0),
+            "end": grid("end", "Last wavelength, nm", exclusiveMinimum=360.0, maximum=830.0),
+            "step": grid("step", "Wavelength step, nm", minimum=MIN_STEP),
             "observer": field_of(SpectralGrid, "observer", "string", "CIE 1931 2° or CIE 1964 10°",
                                  choices=tuple(OBSERVERS)),
             "upsampling": field_of(Colorimetry, "upsampling", "string", "RGB reflectance upsampling",
@@ -284,14 +335,15 @@ def _output() -> dict[str, Any]:
         "name": output("name", "string", "Base name of the output files"),
         "aovs": output("aov_layout", "string", "Where AOV layers go when written (render --aovs): layers of "
                        "the one EXR part, or parts (beauty R, G, B, A, then aovs)", choices=("layers", "parts")),
-        "exposure": output("exposure", "number", "Exposure of the PNG in EV (stops)"),
+        "exposure": output("exposure", "number", "Exposure of the PNG in EV (stops)", bounds=_EXPOSURE),
         "display": output("display", "string", "Display transform of the PNG (phonglab displays lists them)",
                           choices=tuple(DISPLAYS)),
         "encoding": output("encoding", "string", "PNG encoding: srgb (piecewise sRGB curve), gamma2.2, "
                            "display-p3", choices=tuple(ENCODINGS)),
         "dither_seed": output("dither_seed", "integer", "Seeded dither before quantisation (same seed, same "
                               "bytes)", minimum=0),
-        "white": F("number", None, "reinhard: luminance shown as white (default: the picture's maximum)"),
+        "white": F("number", None, "reinhard: luminance shown as white (default: the picture's maximum)",
+                   bounds={"minimum": MIN_WHITE}),
         "ocio_config": F("string", None, "OpenColorIO config for the aces and ocio displays "
                          "(default ocio://cg-config-latest)"),
         "ocio_display": F("string", None, "OpenColorIO display"),
@@ -300,8 +352,8 @@ def _output() -> dict[str, Any]:
                 "compression": output("exr_compression", "string", "OpenEXR compression",
                                       choices=("none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a",
                                                "dwaa", "dwab"))},
-        "png": {"bits": output("png_bits", "integer", "8 or 16 bits per channel"),
-                "exposure": F("number", None, "Exposure in EV (overrides output.exposure)")},
+        "png": {"bits": output("png_bits", "integer", "8 or 16 bits per channel", constraints={"enum": [8, 16]}),
+                "exposure": F("number", None, "Exposure in EV (overrides output.exposure)", bounds=_EXPOSURE)},
     }
 
 
@@ -312,8 +364,10 @@ SCHEMA: dict[str, Any] = {
         "position": F("vec3", REQUIRED, "Eye position, world units"),
         "look_at": F("vec3", (0.0, 0.0, 0.0), "Point imaged at the picture's centre"),
         "up": field_of(PerspectiveCamera, "up", "vec3", "World direction shown upwards"),
-        "fov": field_of(PerspectiveCamera, "fov", "number", "Vertical field of view in degrees (perspective)"),
-        "height": field_of(OrthographicCamera, "height", "number", "View height in world units (orthographic)"),
+        "fov": field_of(PerspectiveCamera, "fov", "number", "Vertical field of view in degrees (perspective)",
+                        bounds={"minimum": MIN_FOV, "maximum": 180.0 - MIN_FOV}),
+        "height": field_of(OrthographicCamera, "height", "number", "View height in world units (orthographic)",
+                           bounds=_POSITIVE),
     },
     "material": {
         "preset": F("string", None, "Start from a classic OpenGL material", tuple(GL_MATERIALS)),
@@ -321,7 +375,8 @@ SCHEMA: dict[str, Any] = {
         "diffuse": _material_term("diffuse", "R_d"),
         "specular": _material_term("specular", "R_s"),
         "emission": _material_term("emission", "E"),
-        "shininess": F("number", None, f"σ ≥ 0 (default: the preset's, else {default_of(Material, 'shininess')})"),
+        "shininess": F("number", None, f"σ ≥ 0 (default: the preset's, else {default_of(Material, 'shininess')})",
+                       bounds=_NONNEGATIVE),
     },
     "lights": {
         "ambient": {"type": F("string", REQUIRED, "ambient"),
@@ -333,19 +388,21 @@ SCHEMA: dict[str, Any] = {
                   **_intensities(PointLight), **_ATTENUATION},
         "spot": {"type": F("string", REQUIRED, "spot"), "position": F("vec3", REQUIRED, "World units"),
                  "direction": F("vec3", REQUIRED, "Spot axis s"),
-                 "cutoff": field_of(SpotLight, "cutoff", "number", "Cone half-angle δ in degrees, [0, 90] or 180"),
-                 "exponent": field_of(SpotLight, "exponent", "number", "Spot exponent τ ≥ 0"),
+                 "cutoff": field_of(SpotLight, "cutoff", "number", "Cone half-angle δ in degrees, [0, 90] or 180",
+                                    constraints=_CUTOFF),
+                 "exponent": field_of(SpotLight, "exponent", "number", "Spot exponent τ ≥ 0", bounds=_NONNEGATIVE),
                  **_intensities(SpotLight), **_ATTENUATION},
         "gl": _gl_light(),
     },
     "objects": {
         "sphere": {**_OBJECT_COMMON, "center": F("vec3", (0.0, 0.0, 0.0), "Centre, object units"),
-                   "radius": F("number", 1.0, "Radius > 0, object units")},
+                   "radius": F("number", 1.0, "Radius > 0, object units", bounds=_POSITIVE)},
         "plane": {**_OBJECT_COMMON, "point": F("vec3", (0.0, 0.0, 0.0), "A point of the plane"),
                   "normal": F("vec3", (0.0, 1.0, 0.0), "Front-side normal"),
-                  "size": field_of(Plane, "size", "vec2", "Rectangle size (along u, v); absent: infinite plane")},
+                  "size": field_of(Plane, "size", "vec2", "Rectangle size (along u, v); absent: infinite plane",
+                                   bounds=_POSITIVE)},
         "box": {**_OBJECT_COMMON, "center": F("vec3", (0.0, 0.0, 0.0), "Centre, object units"),
-                "size": F("vec3", (1.0, 1.0, 1.0), "Edge lengths, object units")},
+                "size": F("vec3", (1.0, 1.0, 1.0), "Edge lengths, object units", bounds=_POSITIVE)},
         "mesh": {**_OBJECT_COMMON, "path": F("string", REQUIRED, "OBJ/PLY/STL file, relative to the scene file"),
                  "smooth": field_of(load_mesh, "smooth", "boolean",
                                     "Interpolated vertex normals (true) or flat faces (false)")},
@@ -361,9 +418,11 @@ SECTIONS: Final = ("render", "camera", "materials", "lights", "objects", "output
 # ---------------------------------------------------------------------------------------------------------
 # JSON Schema
 
-_NUMBERS = {"type": "array", "items": {"type": "number"}}
+_NUMBER = {"type": "number", "minimum": -FLOAT32_MAX, "maximum": FLOAT32_MAX}
+_NUMBERS = {"type": "array", "items": _NUMBER}
+_COLOUR_NUMBERS = {"type": "array", "items": {"type": "number", "minimum": -MAX_COLOUR, "maximum": MAX_COLOUR}}
 _JSON_KINDS: dict[str, dict[str, Any]] = {
-    "number": {"type": "number"},
+    "number": _NUMBER,
     "integer": {"type": "integer"},
     "boolean": {"type": "boolean"},
     "string": {"type": "string"},
@@ -371,14 +430,18 @@ _JSON_KINDS: dict[str, dict[str, Any]] = {
     "vec3": {**_NUMBERS, "minItems": 3, "maxItems": 3},
     "vec4": {**_NUMBERS, "minItems": 4, "maxItems": 4},
     "colour": {"oneOf": [
-        {**_NUMBERS, "minItems": 3, "maxItems": 3},
+        {**_COLOUR_NUMBERS, "minItems": 3, "maxItems": 3},
         {"type": "string", "description": "named illuminant (lights) or reflectance (materials)"},
         {"type": "object", "properties": {
-            "illuminant": {"type": "string"}, "blackbody": {"type": "number"}, "reflectance": {"type": "string"},
-            "csv": {"type": "string"}, "samples": {"type": "array", "items": {"type": "array"}},
-            "rgb": _NUMBERS, "intensity": {"type": "number"},
-            "normalise": {"type": "boolean"}}, "additionalProperties": False}]},
-    "scale": {"oneOf": [{"type": "number"}, {**_NUMBERS, "minItems": 3, "maxItems": 3}]},
+            "illuminant": {"type": "string"},
+            "blackbody": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_BLACKBODY},
+            "reflectance": {"type": "string"}, "csv": {"type": "string"},
+            "samples": {"type": "array", "minItems": 2, "items": {**_NUMBERS, "minItems": 2, "maxItems": 2}},
+            "rgb": {**_COLOUR_NUMBERS, "minItems": 3, "maxItems": 3},
+            "intensity": {"type": "number", "minimum": 0, "maximum": MAX_COLOUR},
+            "normalise": {"type": "boolean"}}, "additionalProperties": False,
+            "minProperties": 1}]},
+    "scale": {"oneOf": [_NUMBER, {**_NUMBERS, "minItems": 3, "maxItems": 3}]},
 }
 
 
@@ -389,6 +452,11 @@ def _json_table(fields: Mapping[str, Any]) -> dict[str, Any]:
             properties[key] = _json_table(field)
             continue
         entry = dict(_JSON_KINDS[field.kind], description=field.description)
+        if "items" in entry:
+            entry["items"] = {**entry["items"], **field.bounds}
+        else:
+            entry.update(field.bounds)
+        entry.update(field.constraints)
         if field.choices:
             entry["enum"] = list(field.choices)
         if field.minimum is not None:
