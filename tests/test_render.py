@@ -175,3 +175,29 @@ class TestCoverage:
         assert (result.aovs["diffuse"] == 0).all()
         # every hit sample clips (emission 4 > 1); the over-bright background is the display's, not the render's
         np.testing.assert_array_equal(result.aovs["clipped"], result.alpha)
+
+
+class TestMemoryEstimate:
+    """A picture that cannot fit is refused before anything is allocated, naming the keys and the estimate."""
+
+    SCENE = {"camera": {"position": [0, 0, 5]}, "materials": {"m": {}},
+             "objects": [{"type": "sphere", "material": "m"}]}
+
+    def test_estimate_grows_with_every_buffer(self):
+        from phonglab.render import memory_needed
+
+        base = memory_needed(100, 50, 2)
+        assert memory_needed(200, 50, 2) > base and memory_needed(100, 50, 3) > base
+        assert memory_needed(100, 50, 2, aovs=True) > base and memory_needed(100, 50, 2, keep_samples=True) > base
+        # rays alone: origins and directions, 2 × 3 float64 per sample
+        assert base >= 100 * 50 * 4 * 48
+
+    def test_huge_picture_is_a_scene_error_with_the_keys(self):
+        from phonglab.errors import SceneError
+
+        scene = scene_from_dict({**self.SCENE, "render": {"width": 100000, "height": 100000}})
+        with pytest.raises(SceneError) as caught:
+            render(scene)
+        error = caught.value
+        assert error.key == "render" and error.value == {"width": 100000, "height": 100000, "samples": 2}
+        assert "render.width, render.height or render.samples" in error.reason and "GiB" in error.reason

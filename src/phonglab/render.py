@@ -17,12 +17,14 @@ samples with background samples taking the background colour, i.e. what the PNG 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .display.composite import over
+from .errors import SceneError
 from .geometry.camera import generate_rays
 from .geometry.trace import GBuffer, Tracer
 from .model.lights import AmbientLight
@@ -30,7 +32,7 @@ from .scene.load import Scene
 from .shading import AOV_NAMES, ShadingWeights, shade
 from .spectra import spectral_weights
 
-__all__ = ["RenderResult", "render", "AOV_LAYERS"]
+__all__ = ["AOV_LAYERS", "RenderResult", "available_memory", "check_memory", "memory_needed", "render"]
 
 AOV_LAYERS: dict[str, tuple[str, ...] | None] = {
     **{name: ("R", "G", "B") for name in AOV_NAMES},
@@ -41,6 +43,72 @@ kept for ``Z`` alone, the depth channel every compositor knows): the four terms,
 the clip fraction (``clipped.Y``)."""
 
 _TILE_ROWS = 32
+
+
+_BYTES_PER_SAMPLE = 64
+"""Bytes per sample of the whole picture: its ray origins and directions (float64) and their temporaries."""
+_BYTES_PER_PIXEL = 120
+"""Bytes per pixel of the picture, its coverage and the display and file buffers made from them."""
+_BYTES_PER_AOV_PIXEL = 160
+"""Bytes per pixel of the AOV layers and their file buffers."""
+_BYTES_PER_TILE_SAMPLE = 200
+"""Bytes per sample of one band of rows in flight: its G-buffer and shading arrays."""
+
+
+def memory_needed(width: int, height: int, samples: int, *, aovs: bool = False, keep_samples: bool = False) -> int:
+    """Estimate the peak memory of `render` and writing its result, in bytes.
+
+    Parameters
+    ----------
+    width, height
+        Picture size in pixels.
+    samples
+        n of the n × n samples per pixel.
+    aovs, keep_samples
+        As `render`'s.
+    """
+    pixels, per_pixel = width * height, samples * samples
+    per_sample = _BYTES_PER_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) float32
+    return (pixels * per_pixel * per_sample + pixels * (_BYTES_PER_PIXEL + (_BYTES_PER_AOV_PIXEL if aovs else 0))
+            + min(height, _TILE_ROWS) * width * per_pixel * _BYTES_PER_TILE_SAMPLE)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``, else all physical memory), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def check_memory(scene: Scene, *, aovs: bool = False, keep_samples: bool = False) -> None:
+    """Refuse a render whose `memory_needed` exceeds `available_memory`, before anything is allocated.
+
+    Raises
+    ------
+    SceneError
+        Keyed ``render``, naming width, height and samples, the estimate and what is available.
+    """
+    settings = scene.render
+    needed = memory_needed(settings.width, settings.height, settings.samples, aovs=aovs, keep_samples=keep_samples)
+    available = available_memory()
+    if available is not None and needed > available:
+        raise SceneError(f"width × height × samples² needs about {_gib(needed)} of memory, more than the "
+                         f"{_gib(available)} available; lower render.width, render.height or render.samples",
+                         key="render", source=scene.source.name if scene.source else None,
+                         value={"width": settings.width, "height": settings.height, "samples": settings.samples})
+
+
+def _gib(size: int) -> str:
+    """``size`` bytes in GiB, as a message shows it."""
+    return f"{size / 2**30:,.1f} GiB"
 
 
 @dataclass
@@ -165,6 +233,7 @@ def render(
     progress
         Called as ``progress(rows_done, rows_total)`` after each band of rows.
     """
+    check_memory(scene, aovs=aovs, keep_samples=keep_samples)
     settings = scene.render
     width, height, n = settings.width, settings.height, settings.samples
     origins, directions = generate_rays(scene.camera, width, height, n)

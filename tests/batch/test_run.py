@@ -66,7 +66,7 @@ def test_failing_job_is_recorded_and_the_others_finish(tmp_path):
     assert result.exit_code == ExitCode.FAILURE == 1 and [j.name for j in result.failed] == ["overflow"]
     record = result.records["overflow"]
     assert record["status"] == "failed" and record["outputs"] is None
-    assert "NaN or infinite" in record["error"] and "Traceback" in record["traceback"]
+    assert "GiB of memory" in record["error"] and "Traceback" in record["traceback"]
     assert not (outdir / "overflow.exr").exists() and not (outdir / "overflow.png").exists()
     _assert_consistent_subset(outdir, NAMES)
     # a plain rerun leaves the failure alone; retry_failed reruns only it
@@ -162,5 +162,5 @@ def test_a_failed_shared_render_fails_every_job_of_the_group(tmp_path):
     result = run(doc, tmp_path / "out", workers=0)
     assert [job.name for job in result.failed] == ["overflow", "overflow-ev1"]
     errors = {name: record["error"] for name, record in result.records.items()}
-    assert errors["overflow"] == errors["overflow-ev1"] and "NaN or infinite" in errors["overflow"]
+    assert errors["overflow"] == errors["overflow-ev1"] and "GiB of memory" in errors["overflow"]
     assert result.records["overflow-ev1"]["reused_render"] == "overflow"

@@ -124,7 +124,7 @@ def test_failed_job_exits_1_and_retry_failed_renders_only_it(tmp_path, capsys):
     assert _batch(jobs, "-o", str(outdir), "--workers", "0") == ExitCode.FAILURE == 1
     err = capsys.readouterr().err.splitlines()
     assert err[0].startswith("phonglab: [1/2] ok-0 ok (") and "ETA " in err[0]
-    assert err[1].startswith("phonglab: [2/2] overflow failed: ValueError: rgb has")
+    assert err[1].startswith("phonglab: [2/2] overflow failed: SceneError: ") and "GiB of memory" in err[1]
     assert err[2].startswith(f"phonglab: 2 jobs in {outdir}: 1 rendered, 0 skipped, 1 failed (")
     before = len(job_records(outdir))
     assert _batch(jobs, "-o", str(outdir), "--workers", "0", "--retry-failed", "-q") == 1

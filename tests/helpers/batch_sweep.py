@@ -37,8 +37,11 @@ output.exposure = [-1, 1]
 """`SWEEP` as a TOML jobs file."""
 
 OVERFLOW = {"scene": "default", "name": "overflow", "sweep": False,
-            "set": {**{f"render.{k}": v for k, v in TINY["render"].items()}, "materials.bulb.emission": [1e39, 0, 0]}}
-"""A ``[[jobs]]`` entry that fails when it renders (its radiance overflows float32)."""
+            "set": {**{f"render.{k}": v for k, v in TINY["render"].items()},
+                    "render.width": 10**6, "render.height": 10**6}}
+"""A ``[[jobs]]`` entry that fails when it renders: a valid scene whose picture overflows memory (about 60 TiB,
+refused by `phonglab.render.check_memory` before anything is allocated; values that would overflow float32
+are refused when the jobs file is read)."""
 
 
 def outputs(folder: Path) -> dict[str, bytes]:
