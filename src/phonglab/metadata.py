@@ -7,7 +7,9 @@ metadata with their own keys cannot confuse them), in EXR and PNG alike. Standar
 
 from __future__ import annotations
 
-__all__ = ["METADATA_KEYS", "display_metadata", "metadata"]
+from collections.abc import Mapping
+
+__all__ = ["METADATA_KEYS", "display_metadata", "metadata", "metadata_of"]
 
 METADATA_KEYS: dict[str, str] = {
     "version": "phonglab version that wrote the file",
@@ -29,11 +31,25 @@ METADATA_KEYS: dict[str, str] = {
 
 
 def metadata(**values: str) -> dict[str, str]:
-    """``{"phonglab:<key>": value}`` for keys of `METADATA_KEYS` (an unknown key is a programming error)."""
+    """``{"phonglab:<key>": value}`` for keys of `METADATA_KEYS`, in its order (an unknown key is an error).
+
+    The one order makes a PNG's text chunks the same however the values were gathered.
+    """
     unknown = set(values) - set(METADATA_KEYS)
     if unknown:
         raise KeyError(f"not in the metadata vocabulary: {', '.join(sorted(unknown))}")
-    return {f"phonglab:{key}": value for key, value in values.items()}
+    return {f"phonglab:{key}": values[key] for key in METADATA_KEYS if key in values}
+
+
+def metadata_of(attributes: Mapping[str, object]) -> dict[str, str]:
+    """The values of the vocabulary's keys among a file's attributes (EXR header, PNG text): ``{key: value}``.
+
+    ``phonglab:<key>`` attributes whose key is not in `METADATA_KEYS` (a newer phonglab's), and the others, are
+    left out.
+    """
+    found = {name.removeprefix("phonglab:"): value for name, value in attributes.items()
+             if name.startswith("phonglab:") and isinstance(value, str)}
+    return {key: found[key] for key in METADATA_KEYS if key in found}
 
 
 def display_metadata(display: str, encoding: str, exposure: float) -> dict[str, str]:

@@ -10,28 +10,42 @@ and its colour space: ``colorInteropID`` (the OCIO/OpenImageIO interop ID, e.g. 
 (`phonglab.metadata.METADATA_KEYS`: ``phonglab:version``, ``phonglab:scene_sha256``…); the PNG adds how
 it was displayed.
 The two files are renamed into place together, after both are complete, or not at all.
+
+`write_display` makes the PNG again from an EXR (`read_radiance`: its space from its tags), through the same
+code path (`png_writer`): a render's float32 EXR displayed with the render's output settings gives the
+render's PNG byte for byte. (A half-float EXR holds rounded radiance, so its PNG can differ by a code.)
+The PNG of an OpenColorIO display is tagged with the colour space of the display/view (`png_tag`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import os
+import warnings
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import __version__
 from .display import quantize, to_display
-from .display.composite import background_attribute
+from .display._arrays import require_finite
+from .display.composite import background_attribute, exr_picture
+from .display.transforms import output_colour_space
+from .errors import InputError
 from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
 from .io.atomic import atomic_files
-from .io.exr import write_exr
-from .io.png import write_png
-from .metadata import display_metadata, metadata
+from .io.exr import read_exr, write_exr
+from .io.png import DISPLAY_TAGS, write_png
+from .metadata import display_metadata, metadata, metadata_of
 from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
-from .spaces import WorkingSpace, working_space
+from .spaces import WorkingSpace, space_of_header, working_space
 
-__all__ = ["DATA_LAYERS", "output_paths", "provenance", "write_outputs"]
+__all__ = ["DATA_LAYERS", "Radiance", "output_paths", "png_tag", "png_writer", "provenance", "read_radiance",
+           "write_display", "write_outputs"]
 
 DATA_LAYERS = ("N", "P", "Z")
 """AOV layers that hold data, not colour: stored as float32 even in a half-float EXR."""
@@ -73,21 +87,17 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    code_values = display_code_values(result.over_background(), settings, space)  # may reject an OCIO view first
+    png = png_writer(result.over_background(), space, settings, attributes)  # may reject an OCIO view first
     layers = {"A": (result.alpha, None),
               **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
     exr_attributes = {**attributes, **background_attribute(result.background)}
     matrices = {"worldToCamera": exr_world_to_camera(scene.camera),
                 "worldToNDC": exr_world_to_ndc(scene.camera, scene.render.width, scene.render.height)}
-    png_text = {**attributes, **display_metadata(settings.display, settings.encoding, settings.exposure)}
 
     def exr(tmp: Path) -> None:
         write_exr(tmp, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
                   chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=exr_attributes,
                   matrices=matrices, layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
-
-    def png(tmp: Path) -> None:
-        write_png(tmp, code_values, text=png_text, encoding=settings.encoding)
 
     written = atomic_files(outdir, {exr_path.name: exr, png_path.name: png})
     return written[exr_path.name], written[png_path.name]
@@ -101,3 +111,127 @@ def display_code_values(rgb: np.ndarray, settings: OutputSettings, space: Workin
     encoded = to_display(rgb, settings.display, ev=settings.exposure, working_space=space,
                          encoding=settings.encoding, **dict(settings.display_options))
     return quantize(encoded, settings.png_bits, dither_seed=settings.dither_seed)
+
+
+def png_tag(settings: OutputSettings) -> str | None:
+    """What the PNG's colour chunks say (`phonglab.io.png.write_png`'s ``encoding``): an interop ID, or None.
+
+    The encoding's display colour space, or for an OpenColorIO display (``aces``, ``ocio``) the colour space
+    of its display/view. Where that space has no PNG tags (no interop ID in the config, or one without a
+    ``cICP`` code), a `UserWarning` says so and the PNG gets no colour chunk: it is still valid, and
+    decoders take it as sRGB.
+    """
+    name, interop_id = output_colour_space(settings.display, settings.encoding, **dict(settings.display_options))
+    if interop_id in DISPLAY_TAGS:
+        return interop_id
+    warnings.warn(f"display {settings.display!r}: the PNG is written without colour tags: its colour space "
+                  f"{name!r} ({f'interop ID {interop_id!r}' if interop_id else 'no interop ID'}) has no PNG "
+                  "tags", stacklevel=2)
+    return None
+
+
+def png_writer(rgb: NDArray[np.floating], space: WorkingSpace, settings: OutputSettings,
+               attributes: Mapping[str, str]) -> Callable[[Path], None]:
+    """Make the PNG of scene-linear ``rgb`` now and return the function that writes it to a path.
+
+    Parameters
+    ----------
+    rgb : numpy.ndarray, shape (H, W, 3)
+        Scene-linear RGB in ``space``, finite.
+    space : WorkingSpace
+        Its working space.
+    settings : OutputSettings
+        Display, encoding, exposure, bits, dither seed and display options.
+    attributes : mapping
+        Provenance (``phonglab:<key>`` → value); the text chunks are these and the display metadata, in the
+        vocabulary's order.
+
+    Returns
+    -------
+    callable
+        ``write(path)``: writes the PNG there (the pixels are computed already, so a bad display, view or
+        option has raised before anything is written).
+    """
+    code_values = display_code_values(rgb, settings, space)
+    tag = png_tag(settings)
+    text = metadata(**metadata_of({**attributes, **display_metadata(settings.display, settings.encoding,
+                                                                    settings.exposure)}))
+
+    def write(path: Path) -> None:
+        write_png(path, code_values, text=text, encoding=tag)
+
+    return write
+
+
+@dataclasses.dataclass(frozen=True)
+class Radiance:
+    """Scene-linear RGB read back from an EXR, with what its tags say.
+
+    Attributes
+    ----------
+    rgb : numpy.ndarray, shape (H, W, 3), float32
+        The picture, all finite: the R, G, B channels, composited over the ``phonglab:background`` colour
+        where the file has an ``A`` channel and that attribute (a render's premultiplied RGB,
+        `phonglab.display.composite.exr_picture`).
+    space : WorkingSpace
+        The space its header names (`phonglab.spaces.space_of_header`).
+    attribute : str or None
+        The header attribute the space was read from (``colorInteropID``, ``chromaticities``…); None where it
+        was assumed (linear Rec. 709).
+    provenance : dict
+        ``phonglab:<key>`` → value: the file's provenance in the vocabulary; for a file without phonglab's
+        ``working_space`` key, the file's name, the space and the attribute it was read from instead.
+    """
+
+    rgb: NDArray[np.float32]
+    space: WorkingSpace
+    attribute: str | None
+    provenance: dict[str, str]
+
+
+def read_radiance(path: str | os.PathLike[str]) -> Radiance:
+    """Read an EXR (phonglab's or another tool's) for display: RGB, working space from its tags, provenance.
+
+    Raises
+    ------
+    ValueError
+        If the file is missing, not an EXR, unreadable or truncated, lacks R/G/B (one line naming the file:
+        `phonglab.io.exr.read_exr`), or holds NaN or infinite pixels (naming the file and counting them).
+    """
+    source = os.fspath(path)
+    rgb, header, layers = read_exr(source)
+    require_finite(rgb, source)
+    try:
+        rgb = exr_picture(rgb, header, layers)
+    except InputError as error:
+        raise error.within(source=source) from None
+    space, attribute = space_of_header(header)
+    values = metadata_of(header)
+    values.pop("background", None)  # composited in already: a render's PNG does not name it either
+    if "working_space" not in values:
+        values.update(source=Path(source).name, working_space=space.name, working_space_from=attribute or "assumed")
+    return Radiance(rgb, space, attribute, metadata(**values))
+
+
+def write_display(radiance: Radiance, outdir: str | os.PathLike[str], settings: OutputSettings) -> Path:
+    """Write ``OUTDIR/<settings.name>.png``: the PNG a render with ``settings`` makes, from read-back radiance.
+
+    Parameters
+    ----------
+    radiance : Radiance
+        From `read_radiance`.
+    outdir : str or os.PathLike
+        Output folder, created if needed (and removed again if this call created it and fails).
+    settings : OutputSettings
+        The output settings (``name``, ``display``, ``encoding``, ``exposure``, ``png_bits``, ``dither_seed``,
+        ``display_options``); the EXR settings are not used.
+
+    Returns
+    -------
+    pathlib.Path
+        The PNG's path. The PNG holds the radiance's provenance and the display metadata; nothing is written
+        when the display, view or an option is rejected.
+    """
+    name = f"{settings.name}.png"
+    png = png_writer(radiance.rgb, radiance.space, settings, radiance.provenance)
+    return atomic_files(Path(outdir), {name: png})[name]

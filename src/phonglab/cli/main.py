@@ -2,7 +2,8 @@
 
 Every command returns an `ExitCode` (the one table, `phonglab.cli.exit_codes`); `main` maps what a command
 raises to one line on stderr and its exit code: bad input (an `InputError`, or any ValueError/TypeError) 2,
-an OS error 1, Ctrl-C 130.
+an OS error (about the file: a full disk names the file that did not fit) 1, a limit reached that no check
+foresaw (MemoryError, RecursionError, OverflowError: named with the command's input) 1, Ctrl-C 130.
 """
 
 from __future__ import annotations
@@ -10,11 +11,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TypeVar
 
 from .. import __version__
 from .._lookup import choose
@@ -26,6 +29,8 @@ from .exit_codes import ExitCode
 from .progress import Progress
 
 __all__ = ["ExitCode", "main"]
+
+_T = TypeVar("_T")
 
 _BAR_DELAY = 0.5
 """Seconds of rendering before the progress bar shows (quick renders show none)."""
@@ -86,6 +91,23 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     _display_options(compare, default="reinhard")
 
+    display = commands.add_parser(
+        "display",
+        help="make the PNG of an existing EXR again (other exposure, display, encoding or bits)",
+        description="Write OUTDIR/NAME.png from an EXR (a render, or another tool's) through the render's PNG "
+        "path: its working space from its tags (colorInteropID, else chromaticities, else phonglab's key), "
+        "its phonglab:* provenance kept. With a render's output settings, a float32 EXR gives the render's "
+        "PNG byte for byte.",
+    )
+    display.add_argument("input", type=Path, help="the EXR")
+    display.add_argument("-o", "--output", type=Path, metavar="OUTDIR",
+                         help="output folder, created if needed (default: the EXR's folder)")
+    display.add_argument("--name", help="base name of the PNG (default: the EXR's)")
+    display.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
+    display.add_argument("--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)")
+    _display_options(display, default="clip")
+    display.add_argument("-q", "--quiet", action="store_true", help="no lines on stderr but errors and warnings")
+
     batch.add_command(commands)
     return parser
 
@@ -137,15 +159,47 @@ def _render(args: argparse.Namespace) -> int:
                         delay=_BAR_DELAY)
     start = time.perf_counter()
     result = render(scene, aovs=args.aovs, progress=progress)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        paths = write_outputs(scene, result, args.output)
-    for warning in caught:
-        print(f"phonglab: warning: {warning.message}", file=sys.stderr)
+    paths = _reporting_warnings(write_outputs, scene, result, args.output)
     if not args.quiet:
         elapsed = time.perf_counter() - start
         print(f"phonglab: wrote {paths[0]} and {paths[1]} ({settings.width}×{settings.height}, "
               f"{settings.samples ** 2} samples/pixel, {elapsed:.2f} s)", file=sys.stderr)
+    return ExitCode.OK
+
+
+def _reporting_warnings(call: Callable[..., _T], *args: object) -> _T:
+    """``call(*args)``, each warning it gives printed as one ``phonglab: warning:`` line on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        value = call(*args)
+    for warning in caught:
+        print(f"phonglab: warning: {warning.message}", file=sys.stderr)
+    return value
+
+
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+"""A file base name the output may have (as ``output.name`` in a scene file)."""
+
+
+def _display(args: argparse.Namespace) -> int:
+    from ..display.transforms import DISPLAYS
+    from ..output import read_radiance, write_display
+    from ..scene.types import OutputSettings
+
+    choose(args.display, DISPLAYS, "display", key="--display")
+    name = args.input.stem if args.name is None else args.name
+    if not _PLAIN_NAME.fullmatch(name):
+        raise InputError("must be a plain file name (letters, digits, . _ -)", key="--name", value=name)
+    settings = OutputSettings(name=name, png_bits=args.bits, exposure=_exposure(args), display=args.display,
+                              encoding=args.encoding or "srgb", dither_seed=args.dither_seed,
+                              display_options=tuple(_display_params(args).items()))
+    radiance = read_radiance(args.input)
+    outdir = args.input.parent if args.output is None else args.output
+    path = _reporting_warnings(write_display, radiance, outdir, settings)
+    if not args.quiet:  # said once the PNG is written: a failing command prints its error line alone
+        origin = f"from {radiance.attribute}" if radiance.attribute else "assumed: no colour-space attribute"
+        print(f"phonglab: {args.input.name}: working space {radiance.space.name} ({origin})", file=sys.stderr)
+        print(f"phonglab: wrote {path}", file=sys.stderr)
     return ExitCode.OK
 
 
@@ -176,13 +230,15 @@ def _compare(args: argparse.Namespace) -> int:
     from ..reports.clamp import read_render, write_compare
 
     display = choose(args.display, DISPLAYS, "display", key="--display")
+    exposure = _exposure(args)
     encoding = args.encoding or "srgb"
+    read_from = ""  # said once the files are written: a failing command prints its error line alone
     if args.input.suffix.lower() == ".exr":
         if args.rgb_vs_spectral:
             raise InputError("needs a scene file, not a render", key="--rgb-vs-spectral", source=args.input.name)
         rgb, space, attribute = read_render(args.input)
-        print(f"phonglab: {args.input.name}: working space {space} "
-              f"({f'from {attribute}' if attribute else 'assumed: no colour-space attribute'})", file=sys.stderr)
+        read_from = (f"phonglab: {args.input.name}: working space {space} "
+                     f"({f'from {attribute}' if attribute else 'assumed: no colour-space attribute'})\n")
         samples = None
         provenance = metadata(source=args.input.name, working_space=space,
                               working_space_from=attribute or "assumed")
@@ -201,10 +257,20 @@ def _compare(args: argparse.Namespace) -> int:
         result = render(scene, keep_samples=True, progress=progress)
         rgb, space, samples = result.over_background(), scene.render.colour_space, result.samples
         provenance = scene_provenance(scene)
-    paths = write_compare(args.output, rgb, display, ev=args.exposure, working_space=space,
+    paths = write_compare(args.output, rgb, display, ev=exposure, working_space=space,
                           encoding=encoding, samples=samples, provenance=provenance, **_display_params(args))
-    print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    print(f"{read_from}phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
     return ExitCode.OK
+
+
+def _exposure(args: argparse.Namespace) -> float:
+    """The ``--exposure`` of ``compare`` or ``display``, checked as a scene's ``output.exposure`` is."""
+    from ..scene.schema import MAX_EXPOSURE
+
+    if not abs(args.exposure) <= MAX_EXPOSURE:  # NaN too
+        raise InputError(f"must be in [-{MAX_EXPOSURE:g}, {MAX_EXPOSURE:g}] EV", key="--exposure",
+                         value=args.exposure)
+    return float(args.exposure)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,25 +294,46 @@ class _Command:
 
 
 _COMMANDS = {"render": _Command(_render), "schema": _Command(_schema), "displays": _Command(_displays),
-             "compare": _Command(_compare),
+             "compare": _Command(_compare), "display": _Command(_display),
              "batch": _Command(batch.run_command, interrupted=batch.INTERRUPTED, contained=True)}
+
+
+_EXHAUSTED = {MemoryError: "ran out of memory", RecursionError: "nested too deeply to process",
+              OverflowError: "holds a number too large to compute with"}
+"""Errors that say a limit was reached, not where: reported about the command's input, with what it was."""
+
+
+def _exhausted(error: Exception) -> str | None:
+    return next((text for kind, text in _EXHAUSTED.items() if isinstance(error, kind)), None)
 
 
 def _exit_code(error: Exception, command: _Command) -> ExitCode | None:
     """The exit code for ``error``, or None to let it through (a bug: its traceback is wanted)."""
     if isinstance(error, (ValueError, TypeError)):  # InputError, and bad values found deeper down
         return ExitCode.BAD_INPUT
-    if isinstance(error, OSError) or command.contained:
+    if isinstance(error, OSError) or _exhausted(error) or command.contained:
         return ExitCode.FAILURE
     return None
 
 
-def _describe(error: Exception) -> str:
+def _subject(args: argparse.Namespace) -> str:
+    """The input the command was given (its file), for an error that names none."""
+    given = next((value for value in (getattr(args, name, None) for name in ("jobs", "input", "scene")) if value),
+                 None)
+    return str(given) if given is not None else f"phonglab {args.command}"
+
+
+def _describe(error: Exception, args: argparse.Namespace) -> str:
     """The one line that reports ``error`` (an `InputError` is ``FILE: KEY: reason, got VALUE``)."""
     if isinstance(error, (ValueError, TypeError)):
         return str(error)
     if isinstance(error, OSError):
-        return ": ".join(str(part) for part in (error.filename, error.strerror or error) if part)
+        reason = error.strerror or " ".join(str(error).split()) or type(error).__name__
+        return f"{error.filename}: {reason}" if error.filename else reason
+    exhausted = _exhausted(error)
+    if exhausted:
+        detail = " ".join(str(error).split())
+        return f"{_subject(args)}: {exhausted} ({type(error).__name__}{f': {detail}' if detail else ''})"
     return one_line(error)
 
 
@@ -274,5 +361,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = _exit_code(error, command)
         if code is None:
             raise
-        print(f"phonglab: error: {_describe(error)}", file=sys.stderr)
+        print(f"phonglab: error: {_describe(error, args)}", file=sys.stderr)
         return code
