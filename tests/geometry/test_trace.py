@@ -226,6 +226,27 @@ class TestMesh:
         flat = ray([load_mesh(path, smooth=False)], (0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
         np.testing.assert_array_equal(flat.N, (0.0, 0.0, 1.0))
 
+    def test_two_usemtl_groups_keep_their_file_normals(self, tmp_path):
+        # two quads side by side in the plane z = 0, their normals tilted 30° towards ∓x, one `usemtl` each:
+        # trimesh loads a scene of two meshes; the file's normals must survive the join
+        from phonglab import DirectionalLight, Material, shade
+
+        sin, cos = math.sin(math.radians(30)), math.cos(math.radians(30))
+        path = tmp_path / "two.obj"
+        path.write_text(
+            "v -2 -1 0\nv 0 -1 0\nv 0 1 0\nv -2 1 0\nv 0 -1 0\nv 2 -1 0\nv 2 1 0\nv 0 1 0\n"
+            f"vn {sin} 0 {cos}\nvn {-sin} 0 {cos}\n"
+            "usemtl a\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\nusemtl b\nf 5//2 6//2 7//2\nf 5//2 7//2 8//2\n"
+        )
+        mesh = load_mesh(path)
+        hits = [ray([mesh], (x, 0.0, 1.0), (0.0, 0.0, -1.0)) for x in (-1.0, 1.0)]
+        np.testing.assert_allclose([hit.N for hit in hits], [[sin, 0, cos], [-sin, 0, cos]], atol=1e-7)
+        # a light head-on along −z on R_d = 0.8: 0.8 · cos 30° = 0.6928 on each quad, not 0.8
+        lit = shade(np.array([hit.P for hit in hits]), np.array([hit.N for hit in hits]),
+                    [DirectionalLight((0, 0, -1))], Material(ambient=(0, 0, 0), diffuse=(0.8, 0.8, 0.8)))
+        np.testing.assert_allclose(lit, 0.8 * cos, rtol=1e-6)
+        assert 0.8 * cos == pytest.approx(0.6928, abs=5e-5)
+
     def test_missing_file(self, tmp_path):
         path = tmp_path / "nowhere.obj"
         with pytest.raises(ValueError, match="nowhere.obj"):

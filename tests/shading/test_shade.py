@@ -373,3 +373,75 @@ def test_front_facing_has_an_entry_per_sample(model):
     normals = np.tile([0.0, 0.0, 1.0], (1000, 1))
     facing = _front_facing(None, points, normals, np.array([0.0, 0, 5]), np.array([0.0, 0, 1]), model, (1000,))
     assert facing.shape == (1000,) and facing.all()
+
+
+class TestValidatedBeforeTheKernel:
+    """Every argument is checked before the kernel runs; finite accepted input gives finite output."""
+
+    points32 = np.zeros((4, 3), dtype=np.float32)
+    normals32 = np.tile(np.float32([0, 0, 1]), (4, 1))
+
+    def test_tiny_normals_are_refused_by_name(self):
+        with pytest.raises(ValueError, match=r"normals: 4 normals are too short or too long .* first at \(0,\)"):
+            shade(np.zeros((4, 3)), np.tile([0, 0, 1e-200], (4, 1)), [PointLight((0, 0, 1))], Material())
+
+    def test_points_whose_squared_distance_overflows(self):
+        with pytest.raises(ValueError, match=r"points: 4 samples lie beyond ±5.33e\+18"):
+            shade(self.points32 + np.float32(1e20), self.normals32, [PointLight((0, 0, 1))], Material())
+
+    def test_light_position_beyond_float32_distances(self):
+        with pytest.raises(ValueError, match=r"lights\[1\]\.position: must be within"):
+            shade(self.points32, self.normals32, [AmbientLight((1, 1, 1)), PointLight((1e30, 0, 0))], Material())
+
+    def test_product_overflowing_float32_names_both_factors(self):
+        light = PointLight((0, 0, 1), diffuse=(1e30,) * 3)
+        with pytest.raises(ValueError, match=r"lights\[0\]\.diffuse: times material\.diffuse overflows float32"):
+            shade(self.points32, self.normals32, [light], Material(diffuse=(1e20,) * 3))
+
+    def test_attenuation_overflow_names_the_light(self):
+        # 1/(k_c) = 1/1e-44 is beyond float32 at the light's own position
+        lights = [DirectionalLight((0, 0, -1)), PointLight((0, 0, 0), attenuation=(1e-44, 0, 0))]
+        with pytest.raises(ValueError, match=r"lights\[1\]: its contribution overflows float32 at sample \(0,\)"):
+            shade(self.points32, self.normals32, lights, Material())
+
+    def test_sum_of_lights_overflowing(self):
+        lights = [DirectionalLight((0, 0, -1), diffuse=(3e38,) * 3)] * 3
+        with pytest.raises(ValueError, match="lights: the sum of the lights' contributions overflows float32"):
+            shade(self.points32, self.normals32, lights, Material(diffuse=(1, 1, 1)))
+        # clamped like OpenGL, the overflow is 1, as GL's own clamp gives
+        clamped = shade(self.points32, self.normals32, lights, Material(diffuse=(1, 1, 1)), LightModel.opengl())
+        np.testing.assert_array_equal(clamped, 1.0)
+
+    def test_weights_must_be_shading_weights(self):
+        with pytest.raises(TypeError, match="weights: expected a ShadingWeights, got dict"):
+            shade(self.points32, self.normals32, [PointLight((0, 0, 1))], Material(), weights={})
+
+    def test_weights_for_fewer_lights_are_refused(self):
+        from phonglab.shading import rgb_weights
+
+        lights = [PointLight((0, 0, 1)), DirectionalLight((0, 0, -1))]
+        short = rgb_weights([Material()] * 2, lights[:1], [], LightModel.slides())
+        with pytest.raises(ValueError, match=r"weights\.ambient: shape must be \(2, 2, 3\)"):
+            shade(self.points32, self.normals32, lights, Material(), weights=short)
+
+    def test_weights_entry_beyond_float32(self):
+        from phonglab.shading import ShadingWeights, rgb_weights
+
+        w = rgb_weights([Material()] * 2, [PointLight((0, 0, 1))], [], LightModel.slides())
+        big = ShadingWeights(w.ambient, w.diffuse, w.specular, w.emission + [0, 0, 1e39], w.global_ambient,
+                             w.shininess)
+        with pytest.raises(ValueError, match=r"weights\.emission\[0, 2\]: must be finite and within float32"):
+            shade(self.points32, self.normals32, [PointLight((0, 0, 1))], Material(), weights=big)
+
+    @pytest.mark.parametrize(("kwargs", "error", "key"), [
+        (dict(lights=None), TypeError, "lights"),
+        (dict(material=None), TypeError, "material"),
+        (dict(material=[Material()] * 2, material_ids=[[0], [0, 1], [], [1]]), ValueError, "material_ids"),
+        (dict(aovs="yes"), ValueError, "aovs"),
+        (dict(eye=(1e30, 0, 0)), ValueError, "eye"),
+    ])
+    def test_bad_argument_named(self, kwargs, error, key):
+        arguments = dict(points=self.points32, normals=self.normals32, lights=[PointLight((0, 0, 1))],
+                         material=Material()) | kwargs
+        with pytest.raises(error, match=rf"^{key}: "):
+            shade(**arguments)

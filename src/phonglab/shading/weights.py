@@ -14,11 +14,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InputError
 from ..model.light_model import LightModel
 from ..model.lights import AmbientLight, DirectionalLight, PointLight, SpotLight
 from ..model.materials import Material
 
-__all__ = ["AOV_NAMES", "LIGHT_COLUMNS", "ShadingWeights", "pack_lights", "rgb_weights"]
+__all__ = ["AOV_NAMES", "LIGHT_COLUMNS", "WEIGHT_NAMES", "ShadingWeights", "checked_weights", "first_non_finite",
+           "in_dtype", "pack_lights", "rgb_weights"]
 
 AOV_NAMES = ("emission", "ambient", "diffuse", "specular")
 """Per-term buffers returned by ``shade(..., aovs=True)``, in this order; they sum to the unclamped total."""
@@ -27,6 +29,9 @@ AOV_NAMES = ("emission", "ambient", "diffuse", "specular")
 POSITIONAL, X, Y, Z, SX, SY, SZ, COS_CUTOFF, EXPONENT, KC, KL, KQ, HAS_SPOT = range(13)
 LIGHT_COLUMNS = 13
 """Number of columns of the table `pack_lights` returns."""
+
+WEIGHT_NAMES = ("ambient", "diffuse", "specular", "emission", "global_ambient", "shininess")
+"""The `ShadingWeights` fields, in the order the kernel takes them."""
 
 
 @dataclass(frozen=True)
@@ -134,13 +139,78 @@ def rgb_weights(
     ShadingWeights
         The products R ⊙ I per (material, light, term), RGB mode's weights.
     """
-    ambient_total = np.asarray(model.global_ambient) + _colours(ambient, "colour").sum(axis=0)
-    r_a = _colours(materials, "ambient")
-    return ShadingWeights(
-        ambient=r_a[:, None, :] * _colours(shaded, "ambient")[None],
-        diffuse=_colours(materials, "diffuse")[:, None, :] * _colours(shaded, "diffuse")[None],
-        specular=_colours(materials, "specular")[:, None, :] * _colours(shaded, "specular")[None],
-        emission=_colours(materials, "emission"),
-        global_ambient=r_a * ambient_total,
-        shininess=np.array([m.shininess for m in materials], dtype=np.float64),
-    )
+    with np.errstate(over="ignore", invalid="ignore"):  # overflowing products become inf: `first_non_finite`
+        ambient_total = np.asarray(model.global_ambient) + _colours(ambient, "colour").sum(axis=0)
+        r_a = _colours(materials, "ambient")
+        return ShadingWeights(
+            ambient=r_a[:, None, :] * _colours(shaded, "ambient")[None],
+            diffuse=_colours(materials, "diffuse")[:, None, :] * _colours(shaded, "diffuse")[None],
+            specular=_colours(materials, "specular")[:, None, :] * _colours(shaded, "specular")[None],
+            emission=_colours(materials, "emission"),
+            global_ambient=r_a * ambient_total,
+            shininess=np.array([m.shininess for m in materials], dtype=np.float64),
+        )
+
+
+def _weight_shapes(materials: int, lights: int) -> dict[str, tuple[int, ...]]:
+    """The shape of each `ShadingWeights` field for ``materials`` rows (front, then back) and ``lights``."""
+    per_light = (materials, lights, 3)
+    return dict(ambient=per_light, diffuse=per_light, specular=per_light, emission=(materials, 3),
+                global_ambient=(materials, 3), shininess=(materials,))
+
+
+def checked_weights(weights: object, materials: int, lights: int) -> dict[str, np.ndarray]:
+    """Check user-given weights against the materials and lights they are for.
+
+    Parameters
+    ----------
+    weights
+        A `ShadingWeights`.
+    materials
+        M, the number of material rows: the front materials, then as many back materials.
+    lights
+        L, the number of non-ambient lights.
+
+    Returns
+    -------
+    dict of str to ndarray
+        The `WEIGHT_NAMES` fields as float64 arrays of their documented shapes (not yet checked for range:
+        `first_non_finite` does that in the kernel's dtype).
+
+    Raises
+    ------
+    TypeError
+        If ``weights`` is not a `ShadingWeights`.
+    InputError
+        With key ``weights.<field>``: a field that is not a real array of its shape, or a negative shininess.
+    """
+    if not isinstance(weights, ShadingWeights):
+        raise TypeError(f"weights: expected a ShadingWeights, got {type(weights).__name__}")
+    arrays = {}
+    for name, shape in _weight_shapes(materials, lights).items():
+        value = getattr(weights, name)
+        try:
+            array = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError("expected an array of real numbers", key=f"weights.{name}", value=value) from None
+        if array.shape != shape:
+            raise InputError(f"shape must be {shape} for {materials // 2} materials (front, then back) and "
+                             f"{lights} non-ambient lights", key=f"weights.{name}", value=array.shape)
+        arrays[name] = array
+    if (arrays["shininess"] < 0).any():  # NaN is left to first_non_finite
+        raise InputError("must be >= 0", key="weights.shininess", value=arrays["shininess"])
+    return arrays
+
+
+def in_dtype(arrays: dict[str, np.ndarray], dtype: npt.DTypeLike) -> dict[str, np.ndarray]:
+    """The arrays, C-contiguous in ``dtype``; values beyond its range become ±inf (no warning)."""
+    with np.errstate(over="ignore"):
+        return {name: np.ascontiguousarray(array, dtype=dtype) for name, array in arrays.items()}
+
+
+def first_non_finite(arrays: dict[str, np.ndarray]) -> tuple[str, tuple[int, ...]] | None:
+    """The name and index of the first NaN or infinite entry of ``arrays``, or None where all are finite."""
+    for name, array in arrays.items():
+        if not np.isfinite(array).all():
+            return name, tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+    return None
