@@ -75,21 +75,41 @@ class TestCompareClamp:
         # between 3.0 (index 98) and 8.0 (index 99): 3.0 + 0.01 * 5.0.
         assert over["p99"] == pytest.approx(3.05)
 
-    def test_luminance_lost(self):
+    def test_luminance_removed_above_1(self):
         image = seven_over()
         total = (image @ REC709_Y).sum()
         kept = (np.clip(image, 0.0, 1.0) @ REC709_Y).sum()
-        lost = compare_clamp(image)["luminance_lost"]
-        assert lost == pytest.approx((total - kept) / total, rel=1e-4)
+        report = compare_clamp(image)
+        lost = report["luminance_removed_above_1"]
+        assert lost == pytest.approx((total - kept) / total, rel=1e-4)  # no negative channels here
         # By hand: the channel excesses weighted by Rec. 709 luminance.
         excess = sum(np.maximum(np.array(v) - 1.0, 0.0) @ REC709_Y for v in OVER_PIXELS.values())
         assert lost == pytest.approx(excess / total, rel=1e-4)
+        assert report["luminance_added_below_0"] == 0.0
+
+    def test_negative_channels_are_a_separate_figure(self):
+        # issue 13: pixels (-0.5, 0, 0) and (0.3, 0.3, 0.3) reported -54.9 % "lost"; nothing is above 1, and
+        # raising -0.5 to 0 adds 0.5 · 0.2126 of Y = 0.3 - 0.1063 = 0.1937 in total: 54.9 %
+        image = np.array([[[-0.5, 0.0, 0.0], [0.3, 0.3, 0.3]]])
+        report = compare_clamp(image)
+        assert report["luminance_removed_above_1"] == 0.0
+        assert report["luminance_added_below_0"] == pytest.approx(0.5 * 0.2126 / (0.3 - 0.5 * 0.2126), rel=1e-3)
+        assert report["luminance_added_below_0"] == pytest.approx(0.549, abs=2e-4)  # the issue's 54.9 %
+
+    def test_both_parts_sum_to_the_net_change(self):
+        image = np.array([[[2.0, -0.25, 0.5], [0.3, 1.5, -0.1]]])
+        report = compare_clamp(image)
+        total = (image @ REC709_Y).sum()
+        net = (total - (np.clip(image, 0.0, 1.0) @ REC709_Y).sum()) / total
+        assert report["luminance_removed_above_1"] == pytest.approx((0.2126 * 1.0 + 0.7152 * 0.5) / total, rel=1e-4)
+        assert report["luminance_added_below_0"] == pytest.approx((0.7152 * 0.25 + 0.0722 * 0.1) / total, rel=1e-4)
+        assert report["luminance_removed_above_1"] - report["luminance_added_below_0"] == pytest.approx(net, rel=1e-4)
 
     def test_no_clipping(self):
         report = compare_clamp(np.full((4, 5, 3), 0.25))
         assert report["clipped"]["pixels"] == 0
         assert report["overshoot"] == {"max": 0.0, "p99": 0.0, "max_stops": 0.0}
-        assert report["luminance_lost"] == 0.0
+        assert report["luminance_removed_above_1"] == report["luminance_added_below_0"] == 0.0
         assert report["hue_shift"]["delta_e2000"]["mean_clipped"] == 0.0
 
     def test_delta_e_against_colour_science(self):

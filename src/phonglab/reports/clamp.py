@@ -18,9 +18,14 @@ exposure, converted to the display encoding's primaries, i.e. exactly what
 - *overshoot* of a pixel is ``max(R, G, B) - 1``, 0 where it does not clip;
   its maximum and 99th percentile are over all pixels (linear interpolation),
   and *stops* are ``log2(max(R, G, B))`` above 1.0;
-- *luminance lost* is ``(sum Y(x) - sum Y(clip(x))) / sum Y(x)`` with the
-  luminance weights of the encoding's primaries (their entry in
-  :mod:`phonglab.spaces`; Rec. 709 for sRGB);
+- clamping a channel x to [0, 1] changes it by ``-max(x - 1, 0) + max(-x, 0)``,
+  so the luminance change has two parts, reported apart (they have opposite
+  signs, and a net figure hides either): *luminance removed above 1* is
+  ``sum Y(max(x - 1, 0)) / sum Y(x)``, what the clamp to 1.0 throws away, and
+  *luminance added below 0* is ``sum Y(max(-x, 0)) / sum Y(x)``, what raising
+  negative (out-of-gamut) channels to 0 adds; Y uses the luminance weights of
+  the encoding's primaries (their entry in :mod:`phonglab.spaces`; Rec. 709 for
+  sRGB), and both are 0 where ``sum Y(x)`` is not positive;
 - *hue shift* is CIE ΔE2000 between the ``clip`` display and the chosen
   display: both encoded images are decoded to display-linear RGB, converted to
   XYZ with the primaries' matrix and to CIE L*a*b* (relative to their white,
@@ -153,11 +158,15 @@ def _overshoot(linear: NDArray[np.float64]) -> dict[str, float]:
     }
 
 
-def _luminance_lost(linear: NDArray[np.float64], weights: NDArray[np.float64]) -> float:
-    """Share of the total luminance removed by clamping each channel to [0, 1]."""
+def _luminance_change(linear: NDArray[np.float64], weights: NDArray[np.float64]) -> dict[str, float]:
+    """Shares of the total luminance the clamp removes above 1.0 and adds raising channels below 0 to 0."""
     total = float(np.sum(linear @ weights))
-    kept = float(np.sum(np.clip(linear, 0.0, 1.0) @ weights))
-    return (total - kept) / total if total > 0.0 else 0.0
+    if not total > 0.0:
+        return {"luminance_removed_above_1": 0.0, "luminance_added_below_0": 0.0}
+    return {
+        "luminance_removed_above_1": float(np.sum(np.maximum(linear - 1.0, 0.0) @ weights)) / total,
+        "luminance_added_below_0": float(np.sum(np.maximum(-linear, 0.0) @ weights)) / total,
+    }
 
 
 def _json_value(value: object) -> object:
@@ -201,7 +210,8 @@ def compare_clamp(
         JSON-ready report with keys ``image`` (height, width, pixels),
         ``clipped`` (pixels, fraction_any, pixels_per_channel,
         fraction_per_channel), ``overshoot`` (max, p99, max_stops; linear
-        units above 1.0), ``luminance_lost`` (a fraction of the total),
+        units above 1.0), ``luminance_removed_above_1`` and
+        ``luminance_added_below_0`` (fractions of the total luminance),
         ``hue_shift`` (reference, display, hue_preserving, delta_e2000 with
         mean, p95, max, mean_clipped) and ``settings``. See the module
         docstring for the definitions.
@@ -228,7 +238,7 @@ def compare_clamp(
         "image": {"height": height, "width": width, "pixels": height * width},
         "clipped": _fractions(linear > 1.0),
         "overshoot": _overshoot(linear),
-        "luminance_lost": _luminance_lost(linear, weights),
+        **_luminance_change(linear, weights),
         "hue_shift": {
             "reference": "clip",
             "display": display,
@@ -396,7 +406,8 @@ def format_report_md(report: Mapping[str, object]) -> str:
         ),
         ("maximum overshoot above 1.0 (linear)", f"{over['max']:.4g} ({over['max_stops']:.3g} stops)"),
         ("99th-percentile overshoot (linear, all pixels)", f"{over['p99']:.4g}"),
-        ("luminance lost by clamping", _percent(report["luminance_lost"])),
+        ("luminance removed by clamping channels above 1.0", _percent(report["luminance_removed_above_1"])),
+        ("luminance added by raising channels below 0 to 0", _percent(report["luminance_added_below_0"])),
         (
             f"ΔE2000 clip vs {hue['display']}: mean / 95th percentile / max",
             f"{delta['mean']:.3g} / {delta['p95']:.3g} / {delta['max']:.3g}",
