@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -84,3 +87,63 @@ def test_dask_renders_the_same_bytes_and_manifest(reference, tmp_path, processes
         assert {r["worker"]["pid"] for r in job_records(outdir)} - {os.getpid()}
     # resuming a cluster run locally finds everything done
     assert set(run(SWEEP, outdir, workers=0).actions.values()) == {"done"}
+
+
+def _session(sid: int) -> list[int]:
+    """The live (not zombie) processes of session ``sid``, from /proc."""
+    members = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                fields = Path(f"/proc/{entry}/stat").read_text().rpartition(")")[2].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid and fields[0] not in ("Z", "X"):
+                members.append(int(entry))
+    return members
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to list a session's processes")
+def test_sigkilled_batch_leaves_no_forkserver_tracker_or_worker_running(tmp_path):
+    jobs = tmp_path / "jobs.toml"
+    jobs.write_text('scenes = ["default"]\nname = "k-{index}"\n[set]\nrender.width = 64\nrender.height = 48\n'
+                    "[grid]\nmaterials.teapot.shininess = [1, 2, 3, 4, 5, 6, 7, 8]\n")
+    batch = subprocess.Popen([sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(tmp_path / "out"),
+                              "-j", "2", "-q"], start_new_session=True, stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(1200):  # the batch, its forkserver, resource tracker and two workers
+            if len(_session(batch.pid)) >= 5:
+                break
+            time.sleep(0.05)
+        assert len(_session(batch.pid)) >= 5, "the workers did not start"
+        os.kill(batch.pid, signal.SIGKILL)  # and not reaped (no wait) until the end: a zombie meanwhile
+        for _ in range(100):
+            left = [pid for pid in _session(batch.pid) if pid != batch.pid]
+            if not left:
+                break
+            time.sleep(0.1)
+        assert left == [], f"still running 10 s after the batch was killed: {left}"
+    finally:
+        for pid in _session(batch.pid):
+            os.kill(pid, signal.SIGKILL)
+        batch.wait(10)
+
+
+def test_scheduler_on_a_closed_port_fails_at_once_and_writes_nothing(tmp_path):
+    pytest.importorskip("distributed")
+    with socket.socket() as probe:  # a port nothing listens on once this socket is closed
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(ConnectionError) as info:
+        run(SWEEP, tmp_path / "out", scheduler=address)
+    assert info.value.filename == address
+    assert info.value.strerror == "cannot connect to the Dask scheduler (Connection refused)"
+    assert not (tmp_path / "out").exists()
+
+
+def test_scheduler_that_is_not_an_address_is_a_connection_error(tmp_path):
+    pytest.importorskip("distributed")
+    with pytest.raises(ConnectionError, match="missing port number"):
+        run(SWEEP, tmp_path / "out", scheduler="nonsense")
+    assert not (tmp_path / "out").exists()

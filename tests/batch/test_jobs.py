@@ -152,3 +152,33 @@ class TestErrorsAsData:
                                                           "materials.teapot.shininess", "x")
         assert str(error).startswith("<jobs>: job 0 (default-0, scene 'default'): materials.teapot.shininess: "
                                      "expected a number")
+
+
+class TestHostileJobsFiles:
+    def test_sweep_of_a_million_points_is_refused_before_any_job_is_made(self):
+        doc = {"scenes": ["default"], "name": "{index}",
+               "grid": {"materials.teapot.shininess": list(range(1, 101)), "lights[0].diffuse[0]": list(range(100)),
+                        "lights[0].diffuse[1]": list(range(100))}}
+        with pytest.raises(JobsError, match=r"^<jobs>: grid: the sweep has 1000000 points, more than the 100000"):
+            load_jobs(doc)
+
+    def test_many_scenes_times_the_sweep_is_refused(self):
+        doc = {"scenes": ["default"] * 11, "name": "{index}", "grid": {"output.exposure": list(range(10_000))}}
+        with pytest.raises(JobsError, match=r"^<jobs>: 110000 jobs \(11 scenes and \[\[jobs\]\] entries"):
+            load_jobs(doc)
+
+    def test_deeply_nested_jobs_file_is_a_syntax_error(self, tmp_path):
+        path = write_toml(tmp_path / "jobs.toml", "x = " + "[" * 4000 + "]" * 4000 + "\n")
+        with pytest.raises(JobsError, match=r"^jobs\.toml: TOML syntax error: .*nested too deeply"):
+            load_jobs(path)
+
+    def test_jobs_file_that_is_a_fifo_does_not_block(self, tmp_path):
+        import os
+
+        os.mkfifo(tmp_path / "jobs.toml")
+        with pytest.raises(JobsError, match=r"jobs\.toml: not a regular file \(a FIFO\)"):
+            load_jobs(tmp_path / "jobs.toml")
+
+    def test_scene_of_a_job_that_is_dev_zero_is_refused(self, tmp_path):
+        with pytest.raises(JobsError, match=r"^<jobs>: scenes\[0\]: /dev/zero: not a regular file"):
+            load_jobs({"scenes": ["/dev/zero"]}, base_folder=tmp_path)

@@ -115,3 +115,10 @@ def test_sigkill_at_several_points_then_resume(reference, tmp_path):
     last_run = max(i for i, r in enumerate(manifest(outdir)) if r["record"] == "run")
     rendered_last = {r["name"] for r in manifest(outdir)[last_run:] if r["record"] == "job"}
     assert not rendered_last & done_before  # what was recorded done was not rendered again
+
+
+def test_deeply_nested_manifest_line_is_skipped_not_a_recursion_error(tmp_path):
+    path = tmp_path / MANIFEST_NAME
+    good = '{"record": "job", "id": "a", "name": "x", "status": "ok"}'
+    path.write_text(good + "\n" + "[" * 100_000 + "]" * 100_000 + "\n" + good.replace('"a"', '"b"') + "\n")
+    assert [r["id"] for r in Manifest(path).records()] == ["a", "b"]

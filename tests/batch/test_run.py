@@ -164,3 +164,38 @@ def test_a_failed_shared_render_fails_every_job_of_the_group(tmp_path):
     errors = {name: record["error"] for name, record in result.records.items()}
     assert errors["overflow"] == errors["overflow-ev1"] and "GiB of memory" in errors["overflow"]
     assert result.records["overflow-ev1"]["reused_render"] == "overflow"
+
+
+def test_folder_where_a_job_file_must_go_fails_before_anything_renders(tmp_path):
+    import errno
+
+    import pytest
+
+    outdir = tmp_path / "out"
+    (outdir / f"{NAMES[3]}.png").mkdir(parents=True)
+    with pytest.raises(IsADirectoryError) as info:
+        run(SWEEP, outdir, workers=0)
+    assert (info.value.errno, info.value.filename) == (errno.EISDIR, str(outdir / f"{NAMES[3]}.png"))
+    assert sorted(p.name for p in outdir.iterdir()) == [f"{NAMES[3]}.png"]  # no manifest, no other job's files
+
+
+def test_a_job_whose_png_cannot_be_written_keeps_no_exr_either(tmp_path, monkeypatch):
+    import errno
+    import importlib
+    import os
+
+    batch_run = importlib.import_module("phonglab.batch.run")  # (phonglab.batch.run is also the function)
+    real = batch_run.atomic_files
+
+    def png_full(folder, writers):
+        def failing(tmp):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        return real(folder, {name: failing if name.endswith(".png") else write for name, write in writers.items()})
+
+    monkeypatch.setattr(batch_run, "atomic_files", png_full)
+    outdir = tmp_path / "out"
+    result = run({**SWEEP, "grid": {"materials.teapot.shininess": [4], "output.exposure": [1]}}, outdir, workers=0)
+    assert result.exit_code == ExitCode.FAILURE
+    assert "No space left on device" in job_records(outdir)[-1]["error"]
+    assert sorted(p.name for p in outdir.iterdir()) == ["manifest.jsonl"]

@@ -4,7 +4,9 @@ Outputs read back by OpenEXR, exrheader and an independent PNG reader; metadata;
 line, exit code 2, no traceback and no output; the one exit-code table.
 """
 
+import errno
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -323,3 +325,144 @@ class TestExitCodes:
         err = capsys.readouterr().err
         assert err.startswith("phonglab: error: --display: unknown display (did you mean 'reinhard'")
         assert err.rstrip().endswith("got 'reinhart'") and not (tmp_path / "out").exists()
+
+
+def _lines(err: str) -> list[str]:
+    return err.splitlines()
+
+
+class TestHostileInputsAndFaults:
+    """Issue 13's reproducers: each exits with one line naming the file, leaves nothing, never hangs."""
+
+    def test_compare_on_a_truncated_exr_is_bad_input(self, tmp_path, capfd):
+        from phonglab.io.exr import write_exr
+
+        path = write_exr(tmp_path / "t.exr", np.ones((8, 8, 3), np.float32), compression="none")
+        path.write_bytes(path.read_bytes()[:-100])
+        assert main(["compare", str(path), "-o", str(tmp_path / "cmp")]) == ExitCode.BAD_INPUT
+        err = _lines(capfd.readouterr().err)
+        assert len(err) == 1 and err[0].startswith(f"phonglab: error: {path}: cannot read EXR")
+        assert not (tmp_path / "cmp").exists()
+
+    def test_compare_on_a_bad_part_index_is_bad_input_on_one_line(self, tmp_path, capfd):
+        import struct
+
+        from helpers import exr_bytes
+        from phonglab.io.exr import write_exr
+
+        path = write_exr(tmp_path / "p.exr", np.ones((8, 8, 3), np.float32),
+                         layers={"Z": (np.ones((8, 8), np.float32), None)}, parts=True)
+        data = bytearray(path.read_bytes())
+        first = struct.unpack_from("<Q", data, len(data) - len(exr_bytes.parse(bytes(data)).rest))[0]
+        data[first: first + 4] = struct.pack("<i", 5)
+        path.write_bytes(bytes(data))
+        assert main(["compare", str(path), "-o", str(tmp_path / "cmp")]) == ExitCode.BAD_INPUT
+        err = _lines(capfd.readouterr().err)  # nothing from the OpenEXR library, which prints on fd 2
+        assert len(err) == 1 and "part says 5" in err[0] and str(path) in err[0]
+
+    def test_compare_on_dev_zero_is_refused_not_read(self, tmp_path):
+        result = subprocess.run([sys.executable, "-m", "phonglab", "compare", "/dev/zero", "-o",
+                                 str(tmp_path / "cmp")], capture_output=True, text=True, timeout=120)
+        assert result.returncode == ExitCode.BAD_INPUT
+        assert result.stderr == ("phonglab: error: /dev/zero: not a regular file (a character device): cannot "
+                                 "read it as a scene file\n")
+
+    def test_compare_with_an_exposure_beyond_range_names_the_option(self, tmp_path, capsys):
+        from phonglab.io.exr import write_exr
+
+        path = write_exr(tmp_path / "r.exr", np.ones((2, 2, 3), np.float32))
+        assert main(["compare", str(path), "-o", str(tmp_path / "cmp"), "--exposure", "1e308"]) == 2
+        assert capsys.readouterr().err == "phonglab: error: --exposure: must be in [-64, 64] EV, got 1e+308\n"
+
+    def test_full_disk_during_the_exr_write_is_one_line_and_leaves_nothing(self, scene_file, tmp_path, capsys,
+                                                                           monkeypatch):
+        class FullDisk:
+            def write(self, name):
+                with open(name, "wb") as stream:
+                    stream.write(b"v/1\x01")
+                raise RuntimeError(f'Failed to write pixel data to image file "{name}". No space left on device.')
+
+        monkeypatch.setattr("phonglab.io.exr._exr_file", lambda *args: FullDisk())
+        out = tmp_path / "out"
+        assert main(["render", str(scene_file), "-o", str(out), "-q"]) == ExitCode.FAILURE
+        assert capsys.readouterr().err == (
+            f"phonglab: error: {out / 'tiny.exr'}: cannot write the EXR file (Failed to write pixel data to "
+            f"image file \"{out / 'tiny.exr'}\". No space left on device.)\n")
+        assert not out.exists()
+
+    def test_exr_fits_but_png_does_not_renames_neither(self, scene_file, tmp_path, capsys, monkeypatch):
+        import phonglab.output
+
+        out = tmp_path / "out"
+        assert main(["render", str(scene_file), "-o", str(out), "-q"]) == ExitCode.OK
+        before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+        def full(path, *args, **kwargs):
+            with open(path, "wb") as stream:
+                stream.write(b"\x89PNG")
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        monkeypatch.setattr(phonglab.output, "write_png", full)
+        assert main(["render", str(scene_file), "-o", str(out), "--exposure", "1", "-q"]) == ExitCode.FAILURE
+        assert capsys.readouterr().err == f"phonglab: error: {out / 'tiny.png'}: No space left on device\n"
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the old pair, untouched
+
+    def test_compare_into_a_full_disk_leaves_no_report(self, tmp_path, capsys, monkeypatch):
+        import phonglab.reports.clamp
+        from phonglab.io.exr import write_exr
+
+        path = write_exr(tmp_path / "r.exr", np.full((4, 4, 3), 2.0, np.float32))
+
+        def full(path, *args, **kwargs):  # contact.png comes after report.json and report.md
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        monkeypatch.setattr(phonglab.reports.clamp, "write_png", full)
+        assert main(["compare", str(path), "-o", str(tmp_path / "cmp")]) == ExitCode.FAILURE
+        contact = tmp_path / "cmp" / "contact.png"
+        assert capsys.readouterr().err == f"phonglab: error: {contact}: No space left on device\n"
+        assert not (tmp_path / "cmp").exists()
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["r.exr"]
+
+    def test_render_after_a_sigkilled_render_removes_its_temporary(self, scene_file, tmp_path):
+        out = tmp_path / "out"
+        out.mkdir()
+        code = ("import sys, time; from phonglab.io.atomic import atomic_output\n"
+                "with atomic_output(sys.argv[1]) as tmp:\n"
+                "    tmp.write_bytes(b'partial'); print(tmp.name, flush=True); time.sleep(600)\n")
+        writer = subprocess.Popen([sys.executable, "-c", code, str(out / "tiny.exr")], stdout=subprocess.PIPE,
+                                  text=True)
+        with writer.stdout:
+            left = out / writer.stdout.readline().strip()  # the render's EXR write, stopped half-way
+        writer.kill()
+        writer.wait(10)
+        assert left.name.startswith(".tiny.exr.tmp-") and left.exists()
+        assert main(["render", str(scene_file), "-o", str(out), "-q"]) == ExitCode.OK
+        assert sorted(p.name for p in out.iterdir()) == ["tiny.exr", "tiny.png"]
+
+    def test_output_name_of_240_letters(self, scene_file, tmp_path):
+        name = "n" * 240
+        assert main(["render", str(scene_file), "-o", str(tmp_path / "out"), "--name", name, "-q"]) == 0
+        assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [f"{name}.exr", f"{name}.png"]
+
+    def test_memory_error_names_the_input(self, scene_file, tmp_path, capsys, monkeypatch):
+        import phonglab.render
+
+        def exhausted(*args, **kwargs):
+            raise MemoryError
+
+        monkeypatch.setattr(phonglab.render, "render", exhausted)
+        assert main(["render", str(scene_file), "-o", str(tmp_path / "out"), "-q"]) == ExitCode.FAILURE
+        assert capsys.readouterr().err == f"phonglab: error: {scene_file}: ran out of memory (MemoryError)\n"
+
+    def test_recursion_error_in_a_batch_names_the_jobs_file(self, tmp_path, capsys, monkeypatch):
+        import phonglab.cli.batch
+
+        def nested(*args, **kwargs):
+            raise RecursionError("maximum recursion depth exceeded")
+
+        monkeypatch.setattr(phonglab.cli.batch, "run", nested)
+        jobs = tmp_path / "jobs.toml"
+        jobs.write_text('scenes = ["default"]\n')
+        assert main(["batch", str(jobs), "-o", str(tmp_path / "out")]) == ExitCode.FAILURE
+        assert capsys.readouterr().err == (f"phonglab: error: {jobs}: nested too deeply to process (RecursionError: "
+                                           "maximum recursion depth exceeded)\n")

@@ -163,7 +163,7 @@ class TestStaleTemporaries:
     def test_only_temporaries_of_that_name_are_removed(self, tmp_path):
         mine = tmp_path / ".a.exr.tmp-abcd1234"
         others = [tmp_path / ".a.exr.tmp-abcd1234.tmp-zzzzzzzz", tmp_path / ".b.exr.tmp-abcd1234",
-                  tmp_path / ".a.exr.tmp-short", tmp_path / "a.exr.tmp-abcd1234"]
+                  tmp_path / ".a.exr.tmp-", tmp_path / ".a.exr.tmp-a-b", tmp_path / "a.exr.tmp-abcd1234"]
         for path in (mine, *others):
             path.write_bytes(b"left over")
         assert remove_stale_temporaries(tmp_path / "a.exr") == [mine]

@@ -57,6 +57,10 @@ class TestReadLimited:
         with pytest.raises(ValueError, match=r"^/dev/zero: not a regular file"):
             read_limited("/dev/zero", "scene")
 
+    def test_folder_is_refused_by_name(self, tmp_path):
+        with pytest.raises(ValueError, match=rf"^{tmp_path}: not a regular file \(a folder\)"):
+            read_limited(tmp_path, "jobs")
+
     def test_fifo_does_not_block(self, tmp_path):
         fifo = tmp_path / "scene.toml"
         os.mkfifo(fifo)  # no writer: opening it for reading without O_NONBLOCK would block forever

@@ -16,9 +16,12 @@ executor yields ``(job, result)`` pairs as groups finish, where ``result`` is wh
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import multiprocessing
 import os
 import re
+import socket
 import threading
 import time
 import traceback
@@ -193,7 +196,7 @@ def choose_executor(groups: Sequence[Group], workers: int | None, threads: int |
     """
     if scheduler is not None or client is not None:
         where = scheduler if scheduler is not None else "a dask client"
-        return f"dask {where}", _dask(groups, scheduler, client)
+        return f"dask {where}", _dask(groups, client or _connect(scheduler), own=client is None)
     cores = usable_cores()
     workers = cores if workers is None else workers
     if workers == 0:
@@ -227,18 +230,35 @@ def _init_worker(threads: int, batch_pid: int) -> None:
     import numba
 
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    threading.Thread(target=_exit_with, args=(batch_pid,), name="phonglab-batch-watch", daemon=True).start()
+    threading.Thread(target=_exit_with, args=(batch_pid, os.getppid()), name="phonglab-batch-watch",
+                     daemon=True).start()
 
 
-def _exit_with(pid: int, interval: float = 0.5) -> None:
+def _exit_with(pid: int, parent: int, interval: float = 0.5) -> None:
+    """End this process once the batch process ``pid`` has ended, checking every ``interval`` seconds.
+
+    The batch process counts as ended when it is gone, a zombie (killed, and not yet reaped by its own parent:
+    it still answers ``kill(pid, 0)``), or when this process's parent is no longer ``parent`` (the forkserver
+    or the batch process itself; the OS gives orphans a new parent when theirs ends, reaped or not).
+    """
     while True:
         time.sleep(interval)
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
+        if os.getppid() != parent or not _running(pid):
             os._exit(0)
-        except PermissionError:  # the pid was reused by someone else's process: ours is gone
-            os._exit(0)
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie (where ``/proc`` tells)."""
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, PermissionError):  # gone, or the pid reused by someone else's process
+        return False
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as stat:
+            state = stat.read().rpartition(b")")[2].split()[0]
+    except (OSError, IndexError):
+        return True
+    return state not in (b"Z", b"X")
 
 
 def _mp_context(name: str | None):
@@ -330,16 +350,54 @@ def _shutdown(executor: ProcessPoolExecutor) -> None:
 # Dask
 
 
-def _dask(groups: Sequence[Group], scheduler: str | None, client: Any) -> Outcomes:
-    """Render on a Dask distributed cluster; results come back to this process as bytes."""
+CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler to answer (distributed's own default is 30)."""
+
+
+def _connect(scheduler: str | None) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``scheduler`` (``tcp://HOST:PORT``), connected now.
+
+    A TCP address is tried first with a plain socket, so that a closed port is reported at once instead of
+    after the client's retries; any other failure ends after `CONNECT_TIMEOUT` seconds. (Something that
+    accepts the connection but is no Dask scheduler can make the client fail in any way, a MemoryError
+    decoding its bytes included: every failure is reported the same way.)
+
+    Raises
+    ------
+    ConnectionError
+        About ``scheduler``, with the reason (``Connection refused``, a timeout), before anything is written.
+    """
     try:
         from distributed import Client
-        from distributed import as_completed as dask_completed
+        from distributed.comm.addressing import parse_address, parse_host_port
     except ImportError:
         raise RuntimeError("--scheduler needs dask[distributed] (pip install \"dask[distributed]\")") from None
-    own = client is None
-    if own:
-        client = Client(scheduler, set_as_default=False)
+
+    class _Client(Client):  # type: ignore[misc]
+        def __del__(self) -> None:
+            # one whose connection failed in __init__ would otherwise wait 20 s to close and print a traceback
+            with contextlib.suppress(Exception):
+                self.close(timeout=1)
+
+    try:
+        protocol, location = parse_address(str(scheduler))
+        if protocol in ("tcp", "tls"):
+            socket.create_connection(parse_host_port(location), timeout=CONNECT_TIMEOUT).close()
+        return _Client(scheduler, set_as_default=False, timeout=CONNECT_TIMEOUT)
+    except Exception as error:  # refused, unreachable, timed out, not an address, not a Dask scheduler
+        known = isinstance(error, OSError) and error.errno is not None
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else one_line(error)
+        raise ConnectionError(error.errno if known else errno.ETIMEDOUT,  # type: ignore[union-attr]
+                              f"cannot connect to the Dask scheduler ({reason})", scheduler) from None
+
+
+def _dask(groups: Sequence[Group], client: Any, own: bool) -> Outcomes:
+    """Render on a Dask distributed cluster; results come back to this process as bytes.
+
+    ``own``: close ``client`` at the end (a client `_connect` made).
+    """
+    from distributed import as_completed as dask_completed
+
     run_key = uuid.uuid4().hex[:12]
     futures = {}
     try:

@@ -50,6 +50,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -63,7 +64,7 @@ from ..errors import NO_VALUE, InputError, JobsError
 from ..io.toml import read_toml
 from .keys import flatten_keys, format_key, lookup_key, parse_key
 
-__all__ = ["Job", "JobsError", "canonical_json", "load_jobs", "sanitise"]
+__all__ = ["MAX_JOBS", "Job", "JobsError", "canonical_json", "load_jobs", "sanitise"]
 
 _TOP_KEYS = ("scenes", "name", "aovs", "set", "grid", "zip", "jobs")
 _ENTRY_KEYS = ("scene", "name", "set", "sweep")
@@ -73,6 +74,9 @@ _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 _UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
 _MAX_NAME = 200
 """The longest job name, in characters."""
+MAX_JOBS = 100_000
+"""The most jobs a batch may have (each is validated before anything renders: a sweep of 10¹² points would
+never start)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -369,6 +373,10 @@ def _sweep_points(reader: _Reader, grid, zipped) -> list[list[_Change]]:
         if len(set(lengths.values())) > 1:
             listed = ", ".join(f"{k} has {n}" for k, n in lengths.items())
             raise reader.error("zip", f"zipped sweeps need the same number of values ({listed})")
+    count = math.prod(len(values) for _, _, values in grid) * (len(zipped[0][2]) if zipped else 1)
+    if count > MAX_JOBS:
+        raise reader.error("grid" if grid else "zip", f"the sweep has {count} points, more than the {MAX_JOBS} "
+                           "jobs a batch may have")
     grid_points = itertools.product(*[[(f"grid.{d}", d, p, v) for v in values] for d, p, values in grid])
     zip_rows = list(zip(*[[(f"zip.{d}", d, p, v) for v in values] for d, p, values in zipped], strict=True)) or [()]
     return [list(g) + list(z) for g, z in itertools.product(grid_points, zip_rows)]
@@ -557,6 +565,9 @@ def load_jobs(jobs: str | os.PathLike[str] | Mapping[str, Any], *,
     points = _sweep_points(reader, _sweep_table(reader, data.get("grid"), "grid"),
                            _sweep_table(reader, data.get("zip"), "zip"))
     plan = [(base, point) for base in bases for point in (points if base.swept else [[]])]
+    if len(plan) > MAX_JOBS:
+        raise reader.error("", f"{len(plan)} jobs ({len(bases)} scenes and [[jobs]] entries × the sweep), more "
+                           f"than the {MAX_JOBS} a batch may have")
     width = len(str(max(len(plan) - 1, 0)))
     fixed = _fixed_tables()
     owners: dict[str, tuple[int, str]] = {}

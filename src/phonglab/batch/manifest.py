@@ -12,17 +12,16 @@ the changed jobs new jobs.
 from __future__ import annotations
 
 import contextlib
-import glob
 import hashlib
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
 from .jobs import Job
 
-__all__ = ["MANIFEST_NAME", "OUTPUT_KINDS", "Manifest", "remove_stale_temporaries", "verified"]
+__all__ = ["MANIFEST_NAME", "OUTPUT_KINDS", "Manifest", "verified"]
 
 MANIFEST_NAME = "manifest.jsonl"
 """The manifest's file name inside OUTDIR."""
@@ -34,7 +33,8 @@ OUTPUT_KINDS = ("exr", "png")
 class Manifest:
     """``OUTDIR/manifest.jsonl``: one JSON object per line, appended, each line flushed and fsynced.
 
-    Reading skips lines that are not complete JSON objects (a crash can cut the last line short); opening
+    Reading skips lines that are not complete JSON objects (a crash can cut the last line short, a corrupted
+    file can hold anything, arrays nested too deeply for the parser included); opening
     for appending first cuts such a partial last line off, so every line stays a whole record.
 
     Parameters
@@ -57,7 +57,7 @@ class Manifest:
         for line in data.split(b"\n"):
             try:
                 record = json.loads(line)
-            except ValueError:
+            except (ValueError, RecursionError):  # not JSON (a cut or corrupted line), or nested too deeply
                 continue
             if isinstance(record, dict):
                 records.append(record)
@@ -180,12 +180,3 @@ def verified(job: Job, record: Mapping[str, Any] | None, outdir: Path) -> bool:
         if _sha256_file(path) != entry.get("sha256") or not _header_readable(kind, path):
             return False
     return True
-
-
-def remove_stale_temporaries(outdir: Path, jobs: Iterable[Job]) -> None:
-    """Delete the temporary files an interrupted write of these jobs' outputs left behind."""
-    for job in jobs:
-        for kind in OUTPUT_KINDS:
-            for leftover in outdir.glob(f".{glob.escape(job.name)}.{kind}.tmp-*"):
-                with contextlib.suppress(OSError):
-                    leftover.unlink()

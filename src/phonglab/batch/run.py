@@ -10,6 +10,7 @@ rendered alone, and its record names the job whose render it reused (``reused_re
 from __future__ import annotations
 
 import dataclasses
+import errno
 import hashlib
 import os
 import time
@@ -18,10 +19,10 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from ..io.atomic import atomic_output
+from ..io.atomic import atomic_files
 from .executors import DEFAULT_RECYCLE_AFTER, Group, check_worker_options, choose_executor, one_line
 from .jobs import Job, load_jobs
-from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, remove_stale_temporaries, verified
+from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, verified
 
 __all__ = ["BatchResult", "ProgressCallback", "render_groups", "run"]
 
@@ -99,16 +100,29 @@ def render_groups(jobs: Sequence[Job]) -> list[Group]:
     return [tuple(group) for group in groups.values()]
 
 
+def _check_destinations(outdir: Path, jobs: Sequence[Job]) -> None:
+    """Refuse, before anything renders, a run where a folder stands where a job's file must go.
+
+    Raises
+    ------
+    IsADirectoryError
+        About the first such folder.
+    """
+    for job in jobs:
+        for kind in OUTPUT_KINDS:
+            path = outdir / f"{job.name}.{kind}"
+            if path.is_dir():
+                raise IsADirectoryError(errno.EISDIR, "a folder is where this job's file must go", str(path))
+
+
 def _write_files(outdir: Path, job: Job, files: Mapping[str, bytes]) -> dict[str, dict[str, Any]]:
-    """Write the job's encoded files into ``outdir``; returns each one's manifest entry."""
-    outputs = {}
-    for kind in OUTPUT_KINDS:
-        data = files[kind]
-        with atomic_output(outdir / f"{job.name}.{kind}") as tmp:
-            tmp.write_bytes(data)
-        outputs[kind] = {"file": f"{job.name}.{kind}", "sha256": hashlib.sha256(data).hexdigest(),
-                         "bytes": len(data)}
-    return outputs
+    """Write the job's encoded files into ``outdir``, both or neither; returns each one's manifest entry."""
+    def writer(data: bytes) -> Callable[[Path], object]:
+        return lambda tmp: tmp.write_bytes(data)
+
+    atomic_files(outdir, {f"{job.name}.{kind}": writer(files[kind]) for kind in OUTPUT_KINDS})
+    return {kind: {"file": f"{job.name}.{kind}", "sha256": hashlib.sha256(files[kind]).hexdigest(),
+                   "bytes": len(files[kind])} for kind in OUTPUT_KINDS}
 
 
 def _record(job: Job, result: dict[str, Any], outdir: Path, started: float) -> dict[str, Any]:
@@ -215,10 +229,10 @@ def run(
     if dry_run or not to_run:
         return result
     groups = render_groups(to_run)
+    _check_destinations(outdir, to_run)
     executor, outcomes = choose_executor(groups, workers, threads_per_worker, recycle_after, scheduler, client,
-                                         start_method)
+                                         start_method)  # connects to a cluster: fails before anything is written
     outdir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temporaries(outdir, to_run)
     with manifest:
         manifest.append({"record": "run", "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                          "phonglab_version": __version__, "jobs": len(job_list), "to_run": len(to_run),

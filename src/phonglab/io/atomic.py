@@ -61,9 +61,13 @@ def temporary_prefix(name: str) -> str:
 
 
 def _is_temporary_of(entry: str, prefix: str) -> bool:
-    """Whether the file name ``entry`` is a temporary `tempfile.mkstemp` made with ``prefix``."""
+    """Whether the file name ``entry`` is a temporary `tempfile.mkstemp` made with ``prefix``.
+
+    (The random part is letters, digits and ``_``: another file's temporary, ``.NAME.tmp-….tmp-XXXXXXXX``,
+    never matches.)
+    """
     random = entry[len(prefix):]
-    return entry.startswith(prefix) and len(random) == _RANDOM and set(random) <= _RANDOM_CHARACTERS
+    return entry.startswith(prefix) and bool(random) and set(random) <= _RANDOM_CHARACTERS
 
 
 def remove_stale_temporaries(destination: str | os.PathLike[str]) -> list[Path]:

@@ -97,9 +97,11 @@ def read_limited(path: str | os.PathLike[str], kind: str, error: type[ValueError
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except OSError as failure:
         raise _unreadable(path, kind, error, failure) from None
-    with os.fdopen(fd, "rb") as stream:
-        status = os.fstat(fd)
+    status = os.fstat(fd)
+    if not stat.S_ISREG(status.st_mode):
+        os.close(fd)
         _check_mode(path, status.st_mode, kind, error)
+    with os.fdopen(fd, "rb") as stream:
         too_large = f"{os.fspath(path)}: the {kind} file is larger than {limit // 2**20} MiB"
         if status.st_size > limit:
             raise error(too_large)
