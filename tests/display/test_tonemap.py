@@ -106,6 +106,18 @@ class TestColourHdri:
         # colour-hdri derives its luminance from the primaries, as the space table does.
         np.testing.assert_allclose(tonemap(rgb, name, **params), direct(rgb, **kwargs), rtol=1e-12, atol=1e-15)
 
+    def test_finite_picture_that_the_formula_divides_by_zero_is_refused_by_name(self):
+        # issue 13: a 3×3 picture of 1e-30: log10(1 + 1e-30) is 0 in float64, so colour-hdri's logarithmic
+        # operator computes 0 / 0 at every pixel; phonglab names the display instead of passing NaN on
+        rgb = np.full((3, 3, 3), 1e-30)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            assert np.isnan(colour_hdri().tonemapping_operator_logarithmic(rgb)).all()
+        with pytest.raises(InputError, match="at 9 of 9 pixels") as caught:
+            tonemap(rgb, "logarithmic")
+        assert (caught.value.key, caught.value.value) == ("display", "logarithmic")
+        # a dim picture the formula can take is mapped as colour-hdri maps it: every pixel at L_max → 1
+        np.testing.assert_allclose(tonemap(np.full((3, 3, 3), 1e-3), "logarithmic"), 1.0, rtol=1e-12)
+
     def test_colourspace_is_passed(self):
         rgb = _positive_image()
         expected = colour_hdri().tonemapping_operator_Schlick1994(

@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._colour import colour_hdri
 from .._lookup import choose
+from ..errors import InputError
 from ..spaces import RGB_to_RGB, WorkingSpace, working_space
 
 __all__ = [
@@ -286,8 +287,13 @@ def _colour_hdri_operator(
 
     The wrapper calls the colour-hdri function unchanged, passing ``colourspace``
     where it takes one, and sets black pixels (all channels 0) to 0: the
-    luminance-ratio operators compute ``0 / 0`` there.
+    luminance-ratio operators compute ``0 / 0`` there. Where a finite picture
+    still maps to NaN or infinite values (``logarithmic`` on a picture whose
+    luminance is below ~1e-16 throughout: ``log10(1 + L)`` rounds to 0, and it
+    divides 0 by 0), it raises `InputError` keyed ``display`` with the
+    operator's name rather than pass them on.
     """
+    name = suffix.lower().replace("_", "-")
 
     def operator(
         rgb: ArrayLike, *, colourspace: str | WorkingSpace = "sRGB", **params: float
@@ -299,7 +305,13 @@ def _colour_hdri_operator(
         with np.errstate(divide="ignore", invalid="ignore"):
             mapped = np.asarray(function(values, **params), dtype=np.float64)
         black = ~(values > 0.0).any(axis=-1, keepdims=True)
-        return np.where(black, 0.0, mapped)
+        mapped = np.where(black, 0.0, mapped)
+        bad = ~np.isfinite(mapped).all(axis=-1)
+        if bad.any() and np.isfinite(values).all():
+            raise InputError(f"colour-hdri's operator gives NaN or infinite values at {int(bad.sum())} of "
+                             f"{bad.size} pixels of this finite picture (a division 0 / 0 or by 0 in its formula, "
+                             "e.g. a luminance too small for its logarithm)", key="display", value=name)
+        return mapped
 
     operator.__name__ = f"tonemap_{suffix}"
     operator.__doc__ = (
