@@ -17,12 +17,12 @@ samples with background samples taking the background colour, i.e. what the PNG 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
 from .geometry.camera import generate_rays
@@ -71,21 +71,6 @@ def memory_needed(width: int, height: int, samples: int, *, aovs: bool = False, 
     per_sample = _BYTES_PER_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) float32
     return (pixels * per_pixel * per_sample + pixels * (_BYTES_PER_PIXEL + (_BYTES_PER_AOV_PIXEL if aovs else 0))
             + min(height, _TILE_ROWS) * width * per_pixel * _BYTES_PER_TILE_SAMPLE)
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation (Linux ``MemAvailable``, else all physical memory), or None."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as meminfo:
-            for line in meminfo:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, OSError, ValueError):
-        return None
 
 
 def check_memory(scene: Scene, *, aovs: bool = False, keep_samples: bool = False) -> None:

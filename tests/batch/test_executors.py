@@ -147,3 +147,9 @@ def test_scheduler_that_is_not_an_address_is_a_connection_error(tmp_path):
     with pytest.raises(ConnectionError, match="missing port number"):
         run(SWEEP, tmp_path / "out", scheduler="nonsense")
     assert not (tmp_path / "out").exists()
+
+
+def test_one_line_of_an_error_without_a_message_has_no_dangling_colon():
+    from phonglab.batch.executors import one_line
+
+    assert (one_line(MemoryError()), one_line(ValueError("a\n  b"))) == ("MemoryError", "ValueError: a b")

@@ -54,8 +54,12 @@ _ANSI_ESCAPE = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
 
 
 def one_line(error: BaseException) -> str:
-    """``Type: message`` on one line, without terminal colour codes (numba colours its errors)."""
-    return f"{type(error).__name__}: {' '.join(_ANSI_ESCAPE.sub('', str(error)).split())}"
+    """``Type: message`` on one line, without terminal colour codes (numba colours its errors).
+
+    An error without a message (a bare MemoryError) gives ``Type`` alone.
+    """
+    message = " ".join(_ANSI_ESCAPE.sub("", str(error)).split())
+    return f"{type(error).__name__}: {message}" if message else type(error).__name__
 
 
 def _failure(message: str) -> dict[str, Any]:

@@ -43,6 +43,7 @@ import numpy as np
 import OpenEXR
 from numpy.typing import ArrayLike, NDArray
 
+from .._memory import available_memory
 from ..errors import InputError
 from .atomic import atomic_output
 from .files import check_regular
@@ -428,8 +429,8 @@ def read_exr(
         If the file is missing, is not a regular file (a FIFO, ``/dev/zero``),
         is not an OpenEXR file, cannot be decoded (truncated, a corrupt chunk
         or part index: the OpenEXR library's own message, which it would print
-        on stderr, becomes the reason), would decode to more than half this
-        machine's memory (checked on the headers, before decoding), lacks any
+        on stderr, becomes the reason), would decode to more than the memory
+        available (checked on the headers, before decoding), lacks any
         of the R, G, B channels, or holds a bare channel and a layer of the
         same name. The one-line message names the file.
     """
@@ -460,22 +461,14 @@ def read_exr(
     return rgb, header, _group_layers(source, pixels)
 
 
-def _physical_memory() -> int | None:
-    """Return the physical memory of the machine in bytes, where the OS says."""
-    try:
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, OSError, ValueError):
-        return None
-
-
 def _check_decoded_size(source: str, exr: OpenEXR.File) -> None:
-    """Refuse a file whose parts would decode to more than half this machine's memory.
+    """Refuse a file whose parts would decode to more than the memory available (`available_memory`).
 
     Reads only the headers (``exr`` opened with ``header_only=True``); counts 4 bytes per sample, the size of
     a float or uint channel and of a half channel once promoted to float32. A data window of 100000 × 100000
     pixels (a few hundred bytes of header) would otherwise end in a MemoryError, or worse.
     """
-    budget = _physical_memory()
+    budget = available_memory()
     total = 0
     for part in exr.parts:
         header = part.header
@@ -484,9 +477,9 @@ def _check_decoded_size(source: str, exr: OpenEXR.File) -> None:
         if width < 1 or height < 1:
             raise InputError(f"dataWindow {width} × {height} pixels is empty", key="dataWindow", source=source)
         total += width * height * len(header.get("channels", ())) * 4
-    if budget is not None and total > budget // 2:
-        raise InputError(f"decoding it needs {total / 2**30:.1f} GiB, more than half this machine's memory "
-                         f"({budget / 2**30:.1f} GiB)", key="dataWindow", source=source)
+    if budget is not None and total > budget:
+        raise InputError(f"decoding it needs {total / 2**30:.1f} GiB, more than the {budget / 2**30:.1f} GiB of "
+                         "memory available", key="dataWindow", source=source)
 
 
 @contextlib.contextmanager
