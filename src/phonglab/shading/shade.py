@@ -147,7 +147,8 @@ def _check_samples(points: np.ndarray, normals: np.ndarray, leading: tuple[int, 
                             leading)
     info = np.finfo(normals.dtype)
     with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-        squared = np.einsum("ij,ij->i", normals, normals)
+        x, y, z = normals[:, 0], normals[:, 1], normals[:, 2]
+        squared = x * x + y * y + z * z  # half the time of einsum on strided float32 columns
     if squared.size and not (squared.min() >= info.tiny and squared.max() <= info.max):
         finite = np.isfinite(normals).all(axis=-1)
         if not finite.all():
