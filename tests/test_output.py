@@ -63,6 +63,12 @@ class TestAlphaAndBackground:
         edge = (pixels[..., 3] > 0) & (pixels[..., 3] < 1)
         assert edge.any() and (pixels[..., 3] == 0).any()  # the test sees partial and empty pixels
 
+    def test_an_exr_read_back_is_composited_like_the_render(self, tmp_path):
+        from phonglab.output import read_radiance
+
+        result, exr, _ = written(tmp_path, scene(), aovs=False)
+        np.testing.assert_array_equal(read_radiance(exr).rgb, result.over_background())
+
 
 class TestChannelNames:
     def test_oiio_finds_alpha_and_depth_and_no_other_bare_channel(self, tmp_path):
