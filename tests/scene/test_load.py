@@ -1,5 +1,6 @@
 """Scene files: loading, presets, relative paths, key-path errors as data, GL limits at load time."""
 
+import os
 import re
 import warnings
 
@@ -328,3 +329,14 @@ class TestHostileSceneFiles:
         two = {"render": {"height": 4, "width": 8}, "camera": {"fov": 40, "position": [0, 0, 5]}}
         assert scene_from_dict(one).sha256 == scene_from_dict(two).sha256
         assert scene_from_dict(one).sha256 != scene_from_dict({**one, "render": {"width": 9, "height": 4}}).sha256
+
+    @pytest.mark.parametrize("device", ["/dev/zero", "fifo.csv"])
+    def test_csv_spectrum_that_is_not_a_regular_file(self, tmp_path, device):
+        if device == "fifo.csv":
+            os.mkfifo(tmp_path / device)
+        elif not os.path.exists(device):
+            pytest.skip(f"no {device}")
+        text = MINIMAL.replace("[camera]", '[render]\nmode = "spectral"\n[camera]').replace(
+            "diffuse = [1, 0, 0]", f'diffuse = {{csv = "{device}"}}')
+        error = self.load_error(tmp_path, text)  # neither blocks nor reads until memory runs out
+        assert error.key == "materials.red.diffuse" and "not a regular file" in error.reason

@@ -172,7 +172,7 @@ class TestCSV:
             read_csv(self.write(tmp_path, text))
 
     def test_missing_file(self, tmp_path):
-        with pytest.raises(ValueError, match="missing.csv: cannot read"):
+        with pytest.raises(ValueError, match="missing.csv: no such spectrum file"):
             read_csv(tmp_path / "missing.csv")
 
 

@@ -36,6 +36,7 @@ from .._colour import colour_science
 from .._lookup import choose, suggest
 from .._validate import as_nonnegative, as_scalar
 from ..errors import InputError
+from ..io.files import read_limited
 
 # ILLUMINANT_NAMES and REFLECTANCE_NAMES (`_LAZY_NAMES`, read from colour-science on first access) are public
 # but not listed, so that ``import *`` does not load colour-science.
@@ -400,13 +401,14 @@ def read_csv(path: str | Path, grid: SpectralGrid = DEFAULT_GRID, intensity: flo
     ------
     ValueError
         Naming the file and row for a non-numeric field, a row without two fields, non-increasing
-        wavelengths, a negative value, or samples that do not cover the grid.
+        wavelengths, a negative value, or samples that do not cover the grid; naming the file where it is
+        missing, not a regular file, larger than `phonglab.io.files.MAX_TEXT_BYTES` or not UTF-8.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as error:
-        raise ValueError(f"{path}: cannot read spectrum file: {error.strerror or error}") from None
+    try:  # a regular file of at most MAX_TEXT_BYTES: a FIFO or /dev/zero neither blocks nor fills memory
+        text = read_limited(path, "spectrum", ValueError).decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a UTF-8 text file") from None
     wavelengths, values, rows = [], [], []
     for row_number, row in enumerate(csv.reader(text.splitlines()), start=1):
         fields = [f.strip() for f in row]
