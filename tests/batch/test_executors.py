@@ -153,3 +153,34 @@ def test_one_line_of_an_error_without_a_message_has_no_dangling_colon():
     from phonglab.batch.executors import one_line
 
     assert (one_line(MemoryError()), one_line(ValueError("a\n  b"))) == ("MemoryError", "ValueError: a b")
+
+
+def test_pool_broken_between_results_and_the_next_submit_is_a_broken_generation(monkeypatch):
+    """A worker that dies just before a submit makes submit raise: the groups go to the next generation."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+    from types import SimpleNamespace
+
+    import phonglab.batch.executors as executors
+
+    class DyingPool:
+        def __init__(self, **kwargs):
+            self.submitted = 0
+
+        def submit(self, fn, group):
+            self.submitted += 1
+            if self.submitted > 1:  # the first group's worker has died meanwhile
+                raise BrokenProcessPool("A child process terminated abruptly")
+            future = Future()
+            future.set_exception(BrokenProcessPool("A child process terminated abruptly"))
+            return future
+
+        def shutdown(self, wait, cancel_futures):
+            pass
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", DyingPool)
+    groups = [(SimpleNamespace(index=i),) for i in range(3)]
+    generation = executors._generation(groups, 2, 1, None)
+    with pytest.raises(StopIteration) as stop:
+        next(generation)
+    assert stop.value.value == ([groups[0]], groups[1:])

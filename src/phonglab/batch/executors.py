@@ -320,8 +320,13 @@ def _generation(groups: Sequence[Group], workers: int, threads: int, context):
     try:
         while waiting or running:
             while waiting and len(running) < workers:
-                group = waiting.pop()
-                running[executor.submit(render_group, group)] = group
+                try:
+                    running[executor.submit(render_group, waiting[-1])] = waiting[-1]
+                except BrokenProcessPool:  # a worker died since the last results: those in flight say which
+                    if not running:
+                        return [], list(reversed(waiting))
+                    break
+                waiting.pop()
             done, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in sorted(done, key=lambda f: running[f][0].index):
                 group = running.pop(future)
