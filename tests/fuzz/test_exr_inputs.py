@@ -18,9 +18,7 @@ hypothesis prints the falsifying example (the mutation, as data).
 
 from __future__ import annotations
 
-import contextlib
 import os
-import signal
 import struct
 from pathlib import Path
 
@@ -30,6 +28,7 @@ from hypothesis import HealthCheck, event, given, seed, settings
 from hypothesis import strategies as st
 
 from helpers import exr_bytes
+from helpers.limits import time_limit
 from phonglab.cli.main import main
 from phonglab.io.exr import write_exr
 
@@ -193,19 +192,6 @@ def _arguments(command: str, case: tuple, path: Path, outdir: Path) -> list[str]
     return arguments
 
 
-@contextlib.contextmanager
-def _time_limit(seconds: int):
-    """Raise TimeoutError in this (the main) thread if the block runs longer than ``seconds``."""
-    def expire(signum, frame):
-        raise TimeoutError(f"the command ran longer than {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 def _expected_outputs(command: str, path: Path) -> set[str]:
@@ -218,7 +204,7 @@ def _check_case(command: str, case: tuple, folder: Path, capfd) -> None:
     before = sorted(p.name for p in folder.iterdir())
     outdir = folder / "out"
     capfd.readouterr()
-    with _time_limit(CASE_SECONDS):
+    with time_limit(CASE_SECONDS):
         code = main(_arguments(command, case, path, outdir))
     captured = capfd.readouterr()
     lines = captured.err.splitlines()

@@ -26,7 +26,6 @@ import json
 import math
 import os
 import re
-import signal
 import tomllib
 from pathlib import Path
 
@@ -34,6 +33,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, seed, settings
 from hypothesis import strategies as st
 
+from helpers.limits import time_limit
 from phonglab.cli.main import main
 
 EXAMPLES = 230
@@ -229,19 +229,6 @@ def _hostile_outdir(how: str, folder: Path) -> Path:
     return outdir
 
 
-@contextlib.contextmanager
-def _time_limit(seconds: int):
-    """Raise TimeoutError in this (the main) thread if the block runs longer than ``seconds``."""
-    def expire(signum, frame):
-        raise TimeoutError(f"the command ran longer than {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 def _listing(folder: Path) -> set[str]:
@@ -270,7 +257,7 @@ def _check_case(case: tuple, folder: Path, capfd, note=lambda text: None) -> Non
     jobs, outdir = _prepare(case, folder)
     before = _listing(folder)
     capfd.readouterr()
-    with _time_limit(CASE_SECONDS):
+    with time_limit(CASE_SECONDS):
         code = main(["batch", str(jobs), "-o", str(outdir), "--workers", "0", "-q"])
     captured = capfd.readouterr()
     lines = captured.err.splitlines()

@@ -31,26 +31,13 @@ import pytest
 from hypothesis import HealthCheck, event, given, note, settings
 from hypothesis import strategies as st
 
+from helpers.scenes import MINIMAL_SPHERE
 from phonglab.cli import main
 from phonglab.scene import json_schema
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 TEAPOT = DATA / "meshes" / "teapot.obj"
-MINIMAL_SPHERE = """
-[camera]
-position = [0, 0, 5]
 
-[materials.red]
-diffuse = [1, 0, 0]
-
-[[lights]]
-type = "point"
-position = [0, 2, 2]
-
-[[objects]]
-type = "sphere"
-material = "red"
-"""
 SIZE = ("--width", "3", "--height", "2", "--samples", "1")
 """The overrides that keep accepted renders tiny."""
 

@@ -6,28 +6,13 @@ import warnings
 
 import pytest
 
+from helpers.scenes import MINIMAL_SPHERE as MINIMAL
 from phonglab import Material, PointLight, SpotLight
 from phonglab.errors import NO_VALUE
 from phonglab.geometry.camera import OrthographicCamera, PerspectiveCamera
 from phonglab.geometry.objects import Mesh, Plane, Sphere
 from phonglab.model.materials import GL_MATERIALS
 from phonglab.scene import DEFAULT_SCENE, SceneError, load_scene, scene_from_dict
-
-MINIMAL = """
-[camera]
-position = [0, 0, 5]
-
-[materials.red]
-diffuse = [1, 0, 0]
-
-[[lights]]
-type = "point"
-position = [0, 2, 2]
-
-[[objects]]
-type = "sphere"
-material = "red"
-"""
 
 
 def write(tmp_path, text, name="scene.toml"):

@@ -56,12 +56,13 @@ def _unit(vector: np.ndarray) -> np.ndarray | None:
     return scaled / np.linalg.norm(scaled)
 
 
+@dataclass(frozen=True)
 class _CameraFrame:
-    """Shared frame construction for cameras defined by position, look_at and up."""
+    """The fields and frame construction shared by cameras defined by position, look_at and up."""
 
     position: tuple[float, float, float]
     look_at: tuple[float, float, float]
-    up: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
 
     def _validate_frame(self) -> None:
         """Check position, look_at and up; raises `InputError` keyed by the offending parameter."""
@@ -125,9 +126,6 @@ class PerspectiveCamera(_CameraFrame):
         Full **vertical** field of view in degrees, in [`MIN_FOV`, 180 − `MIN_FOV`].
     """
 
-    position: tuple[float, float, float]
-    look_at: tuple[float, float, float]
-    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     fov: float = 45.0
 
     def __post_init__(self) -> None:
@@ -155,9 +153,6 @@ class OrthographicCamera(_CameraFrame):
         ``height * width / height_px``.
     """
 
-    position: tuple[float, float, float]
-    look_at: tuple[float, float, float]
-    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     height: float = 2.0
 
     def __post_init__(self) -> None:
