@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from helpers.osmesa import MesaUnavailable, OSMesaContext
 
-__all__ = ["FRAGMENT_SHADER", "GlslPhong", "MesaUnavailable"]
+__all__ = ["FRAGMENT_SHADER", "LIGHTING", "GlslPhong", "MesaUnavailable", "set_uniforms", "shaded_lights"]
 
 VERTEX_SHADER = """#version 130
 void main() {
@@ -39,10 +39,7 @@ void main() {
 }
 """
 
-FRAGMENT_SHADER = """#version 130
-const int LIGHTS = %(lights)d;
-uniform sampler2D points;          // GL_RGB32F: p, world units
-uniform sampler2D normals;         // GL_RGB32F: n, any non-zero length
+LIGHTING = """const int LIGHTS = %(lights)d;
 uniform vec3 eye;                  // viewer position (local viewer)
 uniform vec3 base;                 // E + R_a * (global ambient + ambient lights)
 uniform float shininess;           // sigma
@@ -55,10 +52,8 @@ uniform vec3 ambient_product[LIGHTS];    // R_a * I_a
 uniform vec3 diffuse_product[LIGHTS];    // R_d * I_d
 uniform vec3 specular_product[LIGHTS];   // R_s * I_s
 
-void main() {
-    ivec2 texel = ivec2(gl_FragCoord.xy);
-    vec3 p = texelFetch(points, texel, 0).xyz;
-    vec3 n = normalize(texelFetch(normals, texel, 0).xyz);
+// The slide model at world point p with unit normal n.
+vec3 slide_model(vec3 p, vec3 n) {
     vec3 v = normalize(eye - p);
     vec3 colour = base;
     for (int i = 0; i < LIGHTS; ++i) {
@@ -80,13 +75,87 @@ void main() {
         }
         colour += scale * term;
     }
-    gl_FragColor = vec4(colour, 1.0);
+    return colour;
+}
+"""
+"""The slide model as a GLSL function, ``vec3 slide_model(vec3 p, vec3 n)``, and its uniforms (`set_uniforms`);
+``%(lights)d`` is the number of non-ambient lights."""
+
+FRAGMENT_SHADER = """#version 130
+""" + LIGHTING + """
+uniform sampler2D points;          // GL_RGB32F: p, world units
+uniform sampler2D normals;         // GL_RGB32F: n, any non-zero length
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec3 p = texelFetch(points, texel, 0).xyz;
+    gl_FragColor = vec4(slide_model(p, normalize(texelFetch(normals, texel, 0).xyz)), 1.0);
 }
 """
 
 
 def _triple(values) -> tuple[float, float, float]:
     return tuple(float(v) for v in values)  # type: ignore[return-value]
+
+
+def shaded_lights(lights: Sequence[object], model) -> tuple[list, np.ndarray]:
+    """The non-ambient lights and the summed ambient colour (global + ambient lights) of the slide model.
+
+    Raises ValueError for a model the shader does not implement (it is the slide model only).
+    """
+    from phonglab import AmbientLight
+
+    if model.specular != "phong" or not model.local_viewer or model.two_sided or model.clamp != "none":
+        raise ValueError("the GLSL peer implements the slide model only (phong, local viewer, one-sided, "
+                         f"no clamp), got {model!r}")
+    ambient = np.asarray(model.global_ambient, dtype=np.float64)
+    for light in lights:
+        if isinstance(light, AmbientLight):
+            ambient = ambient + np.asarray(light.colour)
+    return [light for light in lights if not isinstance(light, AmbientLight)], ambient
+
+
+def _location(GL, program, name: str):
+    location = GL.glGetUniformLocation(program, name)
+    if location < 0:
+        raise RuntimeError(f"uniform {name!r} is not active in the shader")
+    return location
+
+
+def set_uniforms(GL, program, shaded: Sequence[object], ambient, material, eye) -> None:
+    """Set `LIGHTING`'s uniforms of the current ``program`` for one material (products R ⊙ I formed here)."""
+    from phonglab import DirectionalLight, PointLight, SpotLight
+
+    def uniform(name: str):
+        return _location(GL, program, name)
+
+    r_a, r_d, r_s = (np.asarray(getattr(material, name)) for name in ("ambient", "diffuse", "specular"))
+    base = np.asarray(material.emission) + r_a * np.asarray(ambient)
+    GL.glUniform3f(uniform("eye"), *_triple(eye))
+    GL.glUniform3f(uniform("base"), *_triple(base))
+    GL.glUniform1f(uniform("shininess"), float(material.shininess))
+    for i, light in enumerate(shaded):
+        if isinstance(light, DirectionalLight):
+            position = (*(-c for c in light.direction), 0.0)
+            attenuation, spot, cos_cutoff, exponent = (1.0, 0.0, 0.0), (0.0, 0.0, -1.0), -2.0, 0.0
+        elif isinstance(light, (PointLight, SpotLight)):
+            position = (*light.position, 1.0)
+            attenuation = light.attenuation
+            spot, cos_cutoff, exponent = (0.0, 0.0, -1.0), -2.0, 0.0
+            if isinstance(light, SpotLight) and light.cutoff != 180.0:
+                spot = light.direction
+                cos_cutoff = math.cos(math.radians(light.cutoff))
+                exponent = light.exponent
+        else:
+            raise TypeError(f"lights[{i}]: expected a light, got {light!r}")
+        GL.glUniform4f(uniform(f"light_position[{i}]"), *(float(c) for c in position))
+        GL.glUniform3f(uniform(f"spot_direction[{i}]"), *_triple(spot))
+        GL.glUniform1f(uniform(f"spot_cos_cutoff[{i}]"), float(cos_cutoff))
+        GL.glUniform1f(uniform(f"spot_exponent[{i}]"), float(exponent))
+        GL.glUniform3f(uniform(f"attenuation[{i}]"), *_triple(attenuation))
+        GL.glUniform3f(uniform(f"ambient_product[{i}]"), *_triple(r_a * np.asarray(light.ambient)))
+        GL.glUniform3f(uniform(f"diffuse_product[{i}]"), *_triple(r_d * np.asarray(light.diffuse)))
+        GL.glUniform3f(uniform(f"specular_product[{i}]"), *_triple(r_s * np.asarray(light.specular)))
 
 
 class GlslPhong:
@@ -146,12 +215,6 @@ class GlslPhong:
         GL.glUniform1i(GL.glGetUniformLocation(program, "normals"), 1)
         self._check("compiling the shader")
 
-    def _uniform(self, name: str):
-        location = self.GL.glGetUniformLocation(self._program, name)
-        if location < 0:
-            raise RuntimeError(f"uniform {name!r} is not active in the shader")
-        return location
-
     # -- inputs -----------------------------------------------------------------------------------------------
     def set_gbuffer(self, points: np.ndarray, normals: np.ndarray) -> None:
         """Upload (height, width, 3) float32 positions and normals; texel row 0 is framebuffer row 0."""
@@ -173,47 +236,11 @@ class GlslPhong:
 
     def set_lighting(self, lights: Sequence[object], material, model, eye=(0.0, 0.0, 0.0)) -> None:
         """Compile the shader for these lights and set its uniforms (slide model: Phong r·v, local viewer)."""
-        from phonglab import AmbientLight, DirectionalLight, PointLight, SpotLight
-
-        if model.specular != "phong" or not model.local_viewer or model.two_sided or model.clamp != "none":
-            raise ValueError("the GLSL peer implements the slide model only (phong, local viewer, one-sided, "
-                             f"no clamp), got {model!r}")
-        shaded = [light for light in lights if not isinstance(light, AmbientLight)]
-        ambient = np.asarray(model.global_ambient, dtype=np.float64)
-        for light in lights:
-            if isinstance(light, AmbientLight):
-                ambient = ambient + np.asarray(light.colour)
+        shaded, ambient = shaded_lights(lights, model)
         if len(shaded) != self._lights:
             self._compile(len(shaded))
-        GL = self.GL
-        GL.glUseProgram(self._program)
-        r_a, r_d, r_s = (np.asarray(getattr(material, name)) for name in ("ambient", "diffuse", "specular"))
-        base = np.asarray(material.emission) + r_a * ambient
-        GL.glUniform3f(self._uniform("eye"), *_triple(eye))
-        GL.glUniform3f(self._uniform("base"), *_triple(base))
-        GL.glUniform1f(self._uniform("shininess"), float(material.shininess))
-        for i, light in enumerate(shaded):
-            if isinstance(light, DirectionalLight):
-                position = (*(-c for c in light.direction), 0.0)
-                attenuation, spot, cos_cutoff, exponent = (1.0, 0.0, 0.0), (0.0, 0.0, -1.0), -2.0, 0.0
-            elif isinstance(light, (PointLight, SpotLight)):
-                position = (*light.position, 1.0)
-                attenuation = light.attenuation
-                spot, cos_cutoff, exponent = (0.0, 0.0, -1.0), -2.0, 0.0
-                if isinstance(light, SpotLight) and light.cutoff != 180.0:
-                    spot = light.direction
-                    cos_cutoff = math.cos(math.radians(light.cutoff))
-                    exponent = light.exponent
-            else:
-                raise TypeError(f"lights[{i}]: expected a light, got {light!r}")
-            GL.glUniform4f(self._uniform(f"light_position[{i}]"), *(float(c) for c in position))
-            GL.glUniform3f(self._uniform(f"spot_direction[{i}]"), *_triple(spot))
-            GL.glUniform1f(self._uniform(f"spot_cos_cutoff[{i}]"), float(cos_cutoff))
-            GL.glUniform1f(self._uniform(f"spot_exponent[{i}]"), float(exponent))
-            GL.glUniform3f(self._uniform(f"attenuation[{i}]"), *_triple(attenuation))
-            GL.glUniform3f(self._uniform(f"ambient_product[{i}]"), *_triple(r_a * np.asarray(light.ambient)))
-            GL.glUniform3f(self._uniform(f"diffuse_product[{i}]"), *_triple(r_d * np.asarray(light.diffuse)))
-            GL.glUniform3f(self._uniform(f"specular_product[{i}]"), *_triple(r_s * np.asarray(light.specular)))
+        self.GL.glUseProgram(self._program)
+        set_uniforms(self.GL, self._program, shaded, ambient, material, eye)
         self._check("setting the uniforms")
 
     # -- drawing ----------------------------------------------------------------------------------------------
