@@ -19,9 +19,7 @@ hit, and two-sided shading flips ``N`` where it is false.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba
@@ -29,7 +27,7 @@ import numpy as np
 
 from .objects import Box, Mesh, Plane, SceneObject, Sphere, face_normals, is_triangle_object, normalised, triangles
 
-__all__ = ["GBuffer", "Tracer", "trace"]
+__all__ = ["GBuffer", "Hits", "Tracer", "trace"]
 
 
 # --------------------------------------------------------------------------------------
@@ -79,6 +77,29 @@ class GBuffer:
     def shape(self) -> tuple[int, ...]:
         """Leading shape of the rays."""
         return self.t.shape
+
+
+@dataclass(frozen=True, eq=False)
+class Hits:
+    """The hits of n rays in the compact layout `shade` reads: the k hit rays' records, in ray order.
+
+    Attributes
+    ----------
+    mask : numpy.ndarray, (n,) bool
+        The ray hit something.
+    P, N : numpy.ndarray, (k, 3) float32
+        World-space hit point (world units) and unit outward shading normal of each hit ray.
+    object_id : numpy.ndarray, (k,) int32
+        Index of the hit object in the Tracer's objects.
+    front_facing : numpy.ndarray, (k,) bool
+        The ray hit the outside / front side.
+    """
+
+    mask: np.ndarray
+    P: np.ndarray
+    N: np.ndarray
+    object_id: np.ndarray
+    front_facing: np.ndarray
 
 
 # --------------------------------------------------------------------------------------
@@ -202,51 +223,49 @@ def _resolve(
 @numba.njit(parallel=True, cache=True)
 def _fill(
     origins, directions, t, obj, kind, analytic_normal, prim, bary_u, bary_v,
-    tri_ng, tri_faces, tri_normals, tri_smooth, materials, back_materials,
+    tri_ng, tri_faces, tri_normals, tri_smooth, materials, back_materials, index,
     P, N, Ng, material_id, back_material_id, front_facing, mask,
 ):
-    """Write the G-buffer arrays from the resolved nearest hits."""
+    """Write ray ``i``'s resolved nearest hit into row ``index[i]`` of the G-buffer arrays (none where -1).
+
+    The output arrays may be float32 or float64; every value is computed in float64 and rounded once.
+    """
     n = origins.shape[0]
     for i in numba.prange(n):
+        j = index[i]
+        if j < 0:
+            continue
         k = kind[i]
         if k < 0:
-            material_id[i] = -1
-            back_material_id[i] = -1
+            material_id[j] = -1
+            back_material_id[j] = -1
             continue
         for c in range(3):
-            P[i, c] = origins[i, c] + t[i] * directions[i, c]
+            P[j, c] = origins[i, c] + t[i] * directions[i, c]
         if k == 0:
             p = prim[i]
-            for c in range(3):
-                Ng[i, c] = tri_ng[p, c]
+            gx, gy, gz = tri_ng[p, 0], tri_ng[p, 1], tri_ng[p, 2]
+            sx, sy, sz = gx, gy, gz
             if tri_smooth[p]:
                 u = np.float64(bary_u[i])
                 v = np.float64(bary_v[i])
                 w = 1.0 - u - v
                 f = tri_faces[p]
-                sx = w * tri_normals[f[0], 0] + u * tri_normals[f[1], 0] + v * tri_normals[f[2], 0]
-                sy = w * tri_normals[f[0], 1] + u * tri_normals[f[1], 1] + v * tri_normals[f[2], 1]
-                sz = w * tri_normals[f[0], 2] + u * tri_normals[f[1], 2] + v * tri_normals[f[2], 2]
-                length = math.sqrt(sx * sx + sy * sy + sz * sz)
+                ix = w * tri_normals[f[0], 0] + u * tri_normals[f[1], 0] + v * tri_normals[f[2], 0]
+                iy = w * tri_normals[f[0], 1] + u * tri_normals[f[1], 1] + v * tri_normals[f[2], 1]
+                iz = w * tri_normals[f[0], 2] + u * tri_normals[f[1], 2] + v * tri_normals[f[2], 2]
+                length = math.sqrt(ix * ix + iy * iy + iz * iz)
                 if length > 0.0:
-                    N[i, 0] = sx / length
-                    N[i, 1] = sy / length
-                    N[i, 2] = sz / length
-                else:
-                    for c in range(3):
-                        N[i, c] = Ng[i, c]
-            else:
-                for c in range(3):
-                    N[i, c] = Ng[i, c]
+                    sx, sy, sz = ix / length, iy / length, iz / length
         else:
-            for c in range(3):
-                Ng[i, c] = analytic_normal[i, c]
-                N[i, c] = analytic_normal[i, c]
-        material_id[i] = materials[obj[i]]
-        back_material_id[i] = back_materials[obj[i]]
-        front_facing[i] = (Ng[i, 0] * directions[i, 0] + Ng[i, 1] * directions[i, 1]
-                           + Ng[i, 2] * directions[i, 2]) < 0.0
-        mask[i] = True
+            gx, gy, gz = analytic_normal[i, 0], analytic_normal[i, 1], analytic_normal[i, 2]
+            sx, sy, sz = gx, gy, gz
+        Ng[j, 0], Ng[j, 1], Ng[j, 2] = gx, gy, gz
+        N[j, 0], N[j, 1], N[j, 2] = sx, sy, sz
+        material_id[j] = materials[obj[i]]
+        back_material_id[j] = back_materials[obj[i]]
+        front_facing[j] = (gx * directions[i, 0] + gy * directions[i, 1] + gz * directions[i, 2]) < 0.0
+        mask[j] = True
 
 
 # --------------------------------------------------------------------------------------
@@ -274,6 +293,7 @@ class Tracer:
         self._back_materials = np.array(
             [o.back_material_id for o in objects] or [0], dtype=np.int32
         )
+        self._object_ids = np.arange(max(1, len(objects)), dtype=np.int32)
         self._pack_analytic()
         self._pack_triangles()
 
@@ -342,33 +362,37 @@ class Tracer:
         """Number of triangles in the Embree BVH."""
         return len(self._tri_faces)
 
-    def _embree(self, origins: np.ndarray, directions: np.ndarray):
-        """Embree nearest hits: ``(prim, t, u, v)`` per ray, float32 / int32."""
-        n = len(origins)
+    def _embree(self, origins32: np.ndarray, directions32: np.ndarray):
+        """Embree nearest hits of (n, 3) contiguous float32 rays: ``(prim, t, u, v)`` per ray, int32 / float32.
+
+        One call: embreex holds the GIL, so threads around it would only add copies.
+        """
+        n = len(origins32)
         if self._scene is None or n == 0:
             zeros = np.zeros(n, dtype=np.float32)
             return np.full(n, -1, dtype=np.int32), np.full(n, np.inf, np.float32), zeros, zeros
-        o32 = origins.astype(np.float32)
-        d32 = directions.astype(np.float32)
-        workers = max(1, min(numba.get_num_threads(), os.cpu_count() or 1, n // 65536 + 1))
-        bounds = np.linspace(0, n, workers + 1).astype(int)
+        result = self._scene.run(origins32, directions32, output=1)
+        return result["primID"], result["tfar"], result["u"], result["v"]
 
-        def run(chunk: int):
-            lo, hi = bounds[chunk], bounds[chunk + 1]
-            return self._scene.run(o32[lo:hi], d32[lo:hi], output=1)
+    def _nearest(self, o: np.ndarray, d: np.ndarray, o32: np.ndarray, d32: np.ndarray):
+        """`_fill`'s first 13 arguments: the rays, and the nearest hit of each (``t``, object, kind ...).
 
-        if workers == 1:
-            results = [run(0)]
-        else:
-            with ThreadPoolExecutor(workers) as pool:
-                results = list(pool.map(run, range(workers)))
-        prim = np.concatenate([r["primID"] for r in results])
-        return (
-            prim,
-            np.concatenate([r["tfar"] for r in results]),
-            np.concatenate([r["u"] for r in results]),
-            np.concatenate([r["v"] for r in results]),
+        ``o``, ``d`` are (n, 3) contiguous float64 rays, ``o32``, ``d32`` the same as float32 for Embree.
+        """
+        n = len(o)
+        prim, tri_t, bary_u, bary_v = self._embree(o32, d32)
+        t = np.empty(n)
+        obj = np.empty(n, dtype=np.int32)
+        kind = np.empty(n, dtype=np.int8)
+        analytic_normal = np.empty((n, 3))
+        _resolve(
+            o, d, prim, tri_t, self._tri_v0, self._tri_ng, self._tri_object,
+            self._sph_m, self._sph_centre, self._sph_radius, self._sph_normal_matrix,
+            self._sph_object, self._pln_point, self._pln_normal, self._pln_object,
+            t, obj, kind, analytic_normal,
         )
+        return (o, d, t, obj, kind, analytic_normal, prim, bary_u, bary_v,
+                self._tri_ng, self._tri_faces, self._tri_normals, self._tri_smooth)
 
     def trace(self, origins, directions) -> GBuffer:
         """Nearest hit of each ray; see :func:`trace`."""
@@ -383,17 +407,8 @@ class Tracer:
         o = np.ascontiguousarray(origins.reshape(-1, 3))
         d = np.ascontiguousarray(directions.reshape(-1, 3))
         n = len(o)
-        prim, tri_t, bary_u, bary_v = self._embree(o, d)
-        t = np.empty(n)
-        obj = np.empty(n, dtype=np.int32)
-        kind = np.empty(n, dtype=np.int8)
-        analytic_normal = np.empty((n, 3))
-        _resolve(
-            o, d, prim, tri_t, self._tri_v0, self._tri_ng, self._tri_object,
-            self._sph_m, self._sph_centre, self._sph_radius, self._sph_normal_matrix,
-            self._sph_object, self._pln_point, self._pln_normal, self._pln_object,
-            t, obj, kind, analytic_normal,
-        )
+        nearest = self._nearest(o, d, o.astype(np.float32), d.astype(np.float32))
+        t, obj = nearest[2], nearest[3]
         P = np.zeros((n, 3))
         N = np.zeros((n, 3))
         Ng = np.zeros((n, 3))
@@ -402,9 +417,7 @@ class Tracer:
         front_facing = np.zeros(n, dtype=bool)
         mask = np.zeros(n, dtype=bool)
         _fill(
-            o, d, t, obj, kind, analytic_normal, prim, bary_u, bary_v,
-            self._tri_ng, self._tri_faces, self._tri_normals, self._tri_smooth,
-            self._materials, self._back_materials,
+            *nearest, self._materials, self._back_materials, np.arange(n, dtype=np.int64),
             P, N, Ng, material_id, back_material_id, front_facing, mask,
         )
         return GBuffer(
@@ -419,6 +432,28 @@ class Tracer:
             front_facing=front_facing.reshape(shape),
             mask=mask.reshape(shape),
         )
+
+    def trace_hits(self, origins: np.ndarray, directions: np.ndarray, origins32: np.ndarray,
+                   directions32: np.ndarray) -> Hits:
+        """The hits of (n, 3) rays in the compact float32 layout `shade` reads (the frame path's trace).
+
+        Parameters
+        ----------
+        origins, directions
+            (n, 3) contiguous float64 world-space rays (unit directions), e.g. from `rays.band_rays`.
+        origins32, directions32
+            The same rays as contiguous float32 (Embree's input).
+        """
+        nearest = self._nearest(origins, directions, origins32, directions32)
+        mask = nearest[4] >= 0  # kind
+        index = np.cumsum(mask, dtype=np.int64) - 1
+        index[~mask] = -1
+        k = int(np.count_nonzero(mask))
+        P, N, Ng = (np.empty((k, 3), np.float32) for _ in range(3))
+        object_id, scratch = np.empty(k, np.int32), np.empty(k, np.int32)
+        front_facing, hit = np.empty(k, bool), np.empty(k, bool)
+        _fill(*nearest, self._object_ids, self._object_ids, index, P, N, Ng, object_id, scratch, front_facing, hit)
+        return Hits(mask, P, N, object_id, front_facing)
 
 
 def trace(objects: Sequence[SceneObject] | Tracer, origins, directions) -> GBuffer:
