@@ -8,7 +8,7 @@ from typing import Any
 
 from .files import read_limited
 
-__all__ = ["read_toml"]
+__all__ = ["parse_toml", "read_toml"]
 
 
 def read_toml(path: Path, kind: str, error: type[ValueError]) -> tuple[dict[str, Any], bytes]:
@@ -19,11 +19,16 @@ def read_toml(path: Path, kind: str, error: type[ValueError]) -> tuple[dict[str,
     error: …`` (nesting too deep for the parser included), where ``kind`` is e.g. ``"scene"`` or ``"jobs"``.
     """
     content = read_limited(path, kind, error)
+    return parse_toml(content, path.name, error), content
+
+
+def parse_toml(content: bytes, name: str, error: type[ValueError]) -> dict[str, Any]:
+    """Parse TOML ``content`` read from ``name`` (a file name, or ``<stdin>``), with `read_toml`'s errors."""
     try:
-        return tomllib.loads(content.decode("utf-8")), content
+        return tomllib.loads(content.decode("utf-8"))
     except RecursionError:
-        raise error(f"{path.name}: TOML syntax error: arrays or tables nested too deeply for the parser") from None
+        raise error(f"{name}: TOML syntax error: arrays or tables nested too deeply for the parser") from None
     except UnicodeDecodeError:
-        raise error(f"{path.name}: not a UTF-8 text file") from None
+        raise error(f"{name}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as failure:
-        raise error(f"{path.name}: TOML syntax error: {failure}") from None
+        raise error(f"{name}: TOML syntax error: {failure}") from None

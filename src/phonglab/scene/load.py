@@ -17,11 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from .._keys import set_key
 from .._lookup import choose, suggest
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
 from ..geometry.objects import Box, Plane, Sphere, Transform, load_mesh
-from ..io.toml import read_toml
+from ..io.files import read_limited
+from ..io.toml import parse_toml
 from ..model.light_model import LIGHT_MODEL_PRESETS, LightModel
 from ..model.lights import AmbientLight, DirectionalLight, PointLight, SpotLight, gl_spot_factor, light_from_gl
 from ..model.materials import GL_MATERIALS, Material
@@ -31,7 +33,8 @@ from .colours import SpectrumSpec, resolve_colour
 from .schema import MAX_COLOUR, MAX_DEPTH, MODEL_FLAGS, SCHEMA, SECTIONS, json_schema, read_table
 from .types import OutputSettings, RenderSettings, Scene, SpectralScene
 
-__all__ = ["DEFAULT_SCENE", "SCHEMA", "Scene", "SceneError", "json_schema", "load_scene", "scene_from_dict"]
+__all__ = ["DEFAULT_SCENE", "SCHEMA", "Scene", "SceneError", "json_schema", "load_scene", "scene_from_dict",
+           "scene_from_toml"]
 # SCHEMA and json_schema are defined in .schema; callers that import them from here keep working.
 
 DEFAULT_SCENE = Path(__file__).parent.parent / "data" / "scenes" / "default.toml"
@@ -44,8 +47,20 @@ class _Context:
     def __init__(self, label: str, folder: Path) -> None:
         self.label = label
         self.folder = folder
-        self.colorimetry = Colorimetry()
+        self.grid = SpectralGrid()
+        self._colorimetry: Colorimetry | Callable[[], Colorimetry] = Colorimetry
         self.spectral = False
+
+    @property
+    def colorimetry(self) -> Colorimetry:
+        """The scene's `Colorimetry`, built on first use: an RGB scene without spectra loads no colour-science."""
+        if not isinstance(self._colorimetry, Colorimetry):
+            self._colorimetry = self._colorimetry()
+        return self._colorimetry
+
+    def use_colorimetry(self, build: Callable[[], Colorimetry], *, now: bool) -> None:
+        """Take the colorimetry ``build`` returns, built now or on first use of `colorimetry`."""
+        self._colorimetry = build() if now else build
 
     def error(self, key: str | None, reason: str, value: object = NO_VALUE) -> SceneError:
         """A `SceneError` from this scene's file."""
@@ -84,7 +99,7 @@ class _Context:
     def colour(self, value: Any, role: str, where: str) -> tuple[float, float, float] | Spectrum:
         """A checked colour value as a triple or `Spectrum`; in spectral mode a triple is also checked to upsample."""
         try:
-            resolved = resolve_colour(value, role, self.colorimetry.grid, self.folder)
+            resolved = resolve_colour(value, role, self.grid, self.folder)
         except InputError as error:
             raise self.located(error, where) from None
         largest = float(np.max(np.abs(resolved.values if isinstance(resolved, Spectrum) else resolved)))
@@ -102,7 +117,7 @@ class _Context:
 
     def rgb(self, value: tuple[float, float, float] | Spectrum, role: str) -> tuple[float, float, float]:
         """The working-space triple of a resolved colour (the naive RGB stand-in of a spectrum)."""
-        return rgb_of(value, self.colorimetry, role)
+        return value if not isinstance(value, Spectrum) else rgb_of(value, self.colorimetry, role)
 
 
 def _render_settings(raw: object, context: _Context) -> tuple[RenderSettings, object]:
@@ -147,8 +162,14 @@ def _colorimetry(raw: object, render: dict[str, Any], context: _Context) -> str:
             white = resolve_colour(values["white"], "light", grid, context.folder)
         except InputError as error:
             raise context.located(error, f"{where}.white") from None
-    context.colorimetry = context.build(Colorimetry, where, grid=grid, space=space, white=white,
-                                        adaptation=values["adaptation"], upsampling=values["upsampling"])
+    context.grid = grid
+
+    def build() -> Colorimetry:
+        return context.build(Colorimetry, where, grid=grid, space=space, white=white,
+                             adaptation=values["adaptation"], upsampling=values["upsampling"])
+
+    # Defaults in an RGB scene cannot fail: built when a spectrum needs it. Anything given is checked now.
+    context.use_colorimetry(build, now=bool(raw) or render["mode"] == "spectral")
     return space.name
 
 
@@ -381,21 +402,46 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     return Scene(render, camera, materials, lights, objects, output, source, sha256, spectral)
 
 
-def load_scene(path: str | Path, overrides: Mapping[tuple[str, ...], object] | None = None) -> Scene:
+def load_scene(path: str | Path, overrides: Mapping[tuple[str | int, ...], object] | None = None) -> Scene:
     """Read and validate a TOML scene file; relative paths in it resolve against its folder.
 
-    ``overrides`` maps key paths such as ``("render", "width")`` to values set on the document before it is
-    validated (the command line's options); errors then say so after the file name.
+    ``overrides`` maps key paths such as ``("render", "width")`` or ``("lights", 0, "diffuse")`` to values set
+    on the document before it is validated (the command line's options); errors then say so after the file
+    name.
     """
     path = Path(path)
-    data, content = read_toml(path, "scene", SceneError)
-    label = f"{path.name} (with command-line options)" if overrides else path.name
+    return scene_from_toml(read_limited(path, "scene", SceneError), label=path.name,
+                           folder=path.resolve().parent, source=path, overrides=overrides)
+
+
+def scene_from_toml(content: bytes, *, label: str, folder: Path | None = None, source: Path | None = None,
+                    overrides: Mapping[tuple[str | int, ...], object] | None = None) -> Scene:
+    """Validate a scene given as TOML text (a file's, or standard input's).
+
+    Parameters
+    ----------
+    content
+        The UTF-8 TOML text.
+    label
+        What to call it in errors (the file name, ``<stdin>``).
+    folder
+        Folder that relative mesh and CSV paths resolve against (default: the current folder).
+    source
+        The scene file to record, if any.
+    overrides
+        Key path → value, as for `load_scene`; missing tables are made, array elements must exist.
+
+    Raises
+    ------
+    SceneError
+        For anything wrong; ``sha256`` is that of ``content``.
+    """
+    data = parse_toml(content, label, SceneError)
+    label = f"{label} (with command-line options)" if overrides else label
     for keys, value in (overrides or {}).items():
-        table = data
-        for depth, name in enumerate(keys[:-1], start=1):
-            table = table.setdefault(name, {})
-            if not isinstance(table, dict):  # the option cannot be set inside a value that is not a table
-                raise SceneError("expected a table", key=".".join(keys[:depth]), value=table, source=label)
-        table[keys[-1]] = value
-    return scene_from_dict(data, label=label, folder=path.resolve().parent,
-                           sha256=hashlib.sha256(content).hexdigest(), source=path)
+        try:
+            set_key(data, tuple(keys), value)
+        except InputError as error:
+            raise error.within(source=label, cls=SceneError) from None
+    return scene_from_dict(data, label=label, folder=folder, sha256=hashlib.sha256(content).hexdigest(),
+                           source=source)
