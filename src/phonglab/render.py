@@ -32,7 +32,8 @@ from .scene.load import Scene
 from .shading import AOV_NAMES, ShadingWeights, shade
 from .spectra import spectral_weights
 
-__all__ = ["AOV_LAYERS", "RenderResult", "available_memory", "check_memory", "memory_needed", "render"]
+__all__ = ["AOV_LAYERS", "RenderResult", "TracedScene", "available_memory", "check_memory", "memory_needed", "render",
+           "shade_scene", "trace_scene"]
 
 AOV_LAYERS: dict[str, tuple[str, ...] | None] = {
     **{name: ("R", "G", "B") for name in AOV_NAMES},
@@ -47,6 +48,8 @@ _TILE_ROWS = 32
 
 _BYTES_PER_SAMPLE = 64
 """Bytes per sample of the whole picture: its ray origins and directions (float64) and their temporaries."""
+_BYTES_PER_TRACED_SAMPLE = 30
+"""Bytes per sample of a `TracedScene`: its hit mask, and a hit's float32 position and normal, object id, side."""
 _BYTES_PER_PIXEL = 120
 """Bytes per pixel of the picture, its coverage and the display and file buffers made from them."""
 _BYTES_PER_AOV_PIXEL = 160
@@ -68,7 +71,7 @@ def memory_needed(width: int, height: int, samples: int, *, aovs: bool = False, 
         As `render`'s.
     """
     pixels, per_pixel = width * height, samples * samples
-    per_sample = _BYTES_PER_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) float32
+    per_sample = _BYTES_PER_SAMPLE + _BYTES_PER_TRACED_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) f32
     return (pixels * per_pixel * per_sample + pixels * (_BYTES_PER_PIXEL + (_BYTES_PER_AOV_PIXEL if aovs else 0))
             + min(height, _TILE_ROWS) * width * per_pixel * _BYTES_PER_TILE_SAMPLE)
 
@@ -172,18 +175,104 @@ def _spectral_weights(scene: Scene, pairs: list[tuple[int, int]]) -> ShadingWeig
     )
 
 
-def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_terms: bool):
-    """Return the model's radiance for the hit samples, and with ``with_terms`` the per-term buffers.
+@dataclass(frozen=True, eq=False)
+class _Band:
+    """One band of rows of a `TracedScene`: its hit mask and the hit samples' geometry, as shade() reads it.
+
+    ``mask`` (rows, W, S) bool; ``P``, ``N`` (k, 3) float32 world position and unit outward normal of the k hit
+    samples (in the mask's C order); ``object_id`` (k,) int32; ``front_facing`` (k,) bool.
+    """
+
+    rows: slice
+    mask: np.ndarray
+    P: np.ndarray
+    N: np.ndarray
+    object_id: np.ndarray
+    front_facing: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class TracedScene:
+    """A scene's primary hits, traced once (`trace_scene`) and shaded any number of times (`shade_scene`).
+
+    What it holds depends only on the camera, the objects' geometry (shapes, transforms, meshes) and
+    ``render.width``, ``height`` and ``samples``: not on materials, lights, the light model or the background.
+
+    Attributes
+    ----------
+    shape
+        (height, width, n): the picture in pixels and n of its n × n samples per pixel.
+    objects
+        How many objects were traced (the object ids index a scene's ``objects``).
+    alpha
+        (H, W) float32 coverage, `RenderResult.alpha`.
+    geometry
+        With ``aovs=True``: the AOV layers made of geometry alone, ``N``, ``P`` and ``Z`` (see `RenderResult`);
+        else empty.
+    bands
+        The traced bands of rows, top to bottom.
+    """
+
+    shape: tuple[int, int, int]
+    objects: int
+    alpha: np.ndarray
+    geometry: dict[str, np.ndarray]
+    bands: tuple[_Band, ...]
+
+
+def trace_scene(scene: Scene, *, aovs: bool = False,
+                progress: Callable[[int, int], None] | None = None) -> TracedScene:
+    """Trace ``scene``'s primary rays once, for `shade_scene` to shade (``render`` is the two together).
+
+    Parameters
+    ----------
+    scene
+        A validated `Scene`; only its camera, objects and ``render.width``, ``height``, ``samples`` are used.
+    aovs
+        Also make the geometry AOV layers, so that `shade_scene` can return AOVs.
+    progress
+        Called as ``progress(rows_done, rows_total)`` after each band of rows.
+
+    Raises
+    ------
+    SceneError
+        If the picture cannot fit in the memory available (`check_memory`).
+    """
+    check_memory(scene, aovs=aovs)
+    settings = scene.render
+    width, height, n = settings.width, settings.height, settings.samples
+    origins, directions = generate_rays(scene.camera, width, height, n)
+    tracer = Tracer(scene.objects)
+    alpha = np.empty((height, width), np.float32)
+    geometry = _empty_geometry(height, width) if aovs else {}
+    view_axis = np.asarray(scene.camera.view_direction)
+    eye = np.asarray(scene.camera.position)
+    bands = []
+    for top in range(0, height, _TILE_ROWS):
+        rows = slice(top, min(top + _TILE_ROWS, height))
+        gbuffer = tracer.trace(origins[rows], directions[rows])
+        hit = gbuffer.mask
+        bands.append(_Band(rows, hit, gbuffer.P[hit].astype(np.float32), gbuffer.N[hit].astype(np.float32),
+                           gbuffer.object_id[hit], gbuffer.front_facing[hit]))
+        alpha[rows] = hit.mean(axis=2)
+        if aovs:
+            _fill_geometry(geometry, rows, gbuffer, eye, view_axis)
+        if progress is not None:
+            progress(rows.stop, height)
+    return TracedScene((height, width, n), len(scene.objects), alpha, geometry, tuple(bands))
+
+
+def _shade_band(scene: Scene, pairs: _MaterialPairs, band: _Band, with_terms: bool):
+    """Return the model's radiance for the band's hit samples, and with ``with_terms`` the per-term buffers.
 
     The radiance is clamped if the model clamps, the terms never; (None, None) where nothing is hit.
     """
-    hit = gbuffer.mask
-    if not hit.any():
+    if not len(band.P):
         return None, None
     camera = scene.camera
     result = shade(
-        gbuffer.P[hit].astype(np.float32),
-        gbuffer.N[hit].astype(np.float32),
+        band.P,
+        band.N,
         scene.lights,
         pairs.front,
         scene.render.model,
@@ -191,11 +280,73 @@ def _shade_tile(scene: Scene, pairs: _MaterialPairs, gbuffer: GBuffer, with_term
         view_direction=tuple(-c for c in camera.view_direction),
         back_material=pairs.back,
         aovs=with_terms,
-        material_ids=pairs.of_object[gbuffer.object_id[hit]],
-        front_facing=gbuffer.front_facing[hit],
+        material_ids=pairs.of_object[band.object_id],
+        front_facing=band.front_facing,
         weights=pairs.weights,
     )
     return result if with_terms else (result, None)
+
+
+def shade_scene(
+    scene: Scene,
+    traced: TracedScene,
+    *,
+    aovs: bool = False,
+    keep_samples: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderResult:
+    """Shade a `TracedScene` with ``scene``'s materials, lights, light model and background.
+
+    ``render(scene)`` is ``shade_scene(scene, trace_scene(scene))``, so shading one trace with scenes that
+    differ only in materials, lights, light model or background gives each the pixels it gets rendered alone.
+
+    Parameters
+    ----------
+    scene
+        A validated `Scene` with the traced scene's camera, objects (their materials may differ) and size.
+    traced
+        From `trace_scene`, with ``aovs=True`` for ``aovs`` here.
+    aovs, keep_samples
+        As `render`'s.
+    progress
+        Called as ``progress(rows_done, rows_total)`` after each band of rows.
+
+    Raises
+    ------
+    ValueError
+        If ``traced`` is not of ``scene``'s size and object count, or has no geometry layers for ``aovs``.
+    """
+    settings = scene.render
+    height, width, n = traced.shape
+    if traced.shape != (settings.height, settings.width, settings.samples) or traced.objects != len(scene.objects):
+        raise ValueError(f"the traced scene ({width}×{height}, {n}×{n} samples, {traced.objects} objects) is not "
+                         f"this scene's ({settings.width}×{settings.height}, {settings.samples}×"
+                         f"{settings.samples} samples, {len(scene.objects)} objects)")
+    if aovs and not traced.geometry:
+        raise ValueError("shade_scene(aovs=True) needs a scene traced with trace_scene(aovs=True)")
+    pairs = _MaterialPairs.of(scene)
+    background = np.asarray(settings.background, dtype=np.float32)
+    rgb = np.empty((height, width, 3), np.float32)
+    layers = _empty_layers(traced) if aovs else {}
+    kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
+    for band in traced.bands:
+        radiance, terms = _shade_band(scene, pairs, band, aovs or keep_samples)
+        samples = np.zeros(band.mask.shape + (3,), np.float32)
+        if radiance is not None:
+            samples[band.mask] = radiance
+        rgb[band.rows] = samples.mean(axis=2)
+        if terms is not None:
+            unclamped = np.empty_like(samples)
+            unclamped[...] = background
+            unclamped[band.mask] = sum(terms.values())
+            if kept is not None:
+                kept[band.rows] = unclamped
+            if aovs:
+                _fill_shading(layers, band, terms, unclamped)
+        if progress is not None:
+            progress(band.rows.stop, height)
+    shown_background = np.clip(background, 0.0, 1.0) if settings.model.clamp == "final" else background
+    return RenderResult(rgb, traced.alpha, shown_background, layers, kept)
 
 
 def render(
@@ -205,7 +356,7 @@ def render(
     keep_samples: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> RenderResult:
-    """Render ``scene``.
+    """Render ``scene``: `trace_scene`, then `shade_scene`.
 
     Parameters
     ----------
@@ -216,60 +367,43 @@ def render(
     keep_samples
         Also return the unclamped per-sample radiance, (H, W, S, 3).
     progress
-        Called as ``progress(rows_done, rows_total)`` after each band of rows.
+        Called as ``progress(done, 2 × height)`` after each band of rows is traced (done: its last row) and
+        after each is shaded (done: height + its last row).
     """
     check_memory(scene, aovs=aovs, keep_samples=keep_samples)
-    settings = scene.render
-    width, height, n = settings.width, settings.height, settings.samples
-    origins, directions = generate_rays(scene.camera, width, height, n)
-    tracer = Tracer(scene.objects)
-    pairs = _MaterialPairs.of(scene)
-    clamp = settings.model.clamp == "final"
-    background = np.asarray(settings.background, dtype=np.float32)
-    rgb = np.empty((height, width, 3), np.float32)
-    alpha = np.empty((height, width), np.float32)
-    layers = _empty_layers(height, width) if aovs else {}
-    kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
-    view_axis = np.asarray(scene.camera.view_direction)
-    eye = np.asarray(scene.camera.position)
-    for top in range(0, height, _TILE_ROWS):
-        rows = slice(top, min(top + _TILE_ROWS, height))
-        gbuffer = tracer.trace(origins[rows], directions[rows])
-        radiance, terms = _shade_tile(scene, pairs, gbuffer, aovs or keep_samples)
-        samples = np.zeros(gbuffer.shape + (3,), np.float32)
-        if radiance is not None:
-            samples[gbuffer.mask] = radiance
-        rgb[rows] = samples.mean(axis=2)
-        alpha[rows] = gbuffer.mask.mean(axis=2)
-        if terms is not None:
-            unclamped = np.empty_like(samples)
-            unclamped[...] = background
-            unclamped[gbuffer.mask] = sum(terms.values())
-            if kept is not None:
-                kept[rows] = unclamped
-            if aovs:
-                _fill_layers(layers, rows, gbuffer, terms, unclamped, eye, view_axis)
-        if progress is not None:
-            progress(rows.stop, height)
-    shown_background = np.clip(background, 0.0, 1.0) if clamp else background
-    return RenderResult(rgb, alpha, shown_background, layers, kept)
+    height = scene.render.height
+    traced = trace_scene(scene, aovs=aovs, progress=_offset(progress, 0, height))
+    return shade_scene(scene, traced, aovs=aovs, keep_samples=keep_samples,
+                       progress=_offset(progress, height, height))
 
 
-def _empty_layers(height: int, width: int) -> dict[str, np.ndarray]:
-    layers = {name: np.zeros((height, width, 3), np.float32) for name in AOV_NAMES + ("N", "P")}
+def _offset(progress: Callable[[int, int], None] | None, offset: int,
+            height: int) -> Callable[[int, int], None] | None:
+    """A stage's ``progress(rows_done, height)`` as ``progress(offset + rows_done, 2 × height)`` of the render."""
+    if progress is None:
+        return None
+    report = progress
+    return lambda done, _total: report(offset + done, 2 * height)
+
+
+def _empty_geometry(height: int, width: int) -> dict[str, np.ndarray]:
+    layers = {name: np.zeros((height, width, 3), np.float32) for name in ("N", "P")}
     layers["Z"] = np.full((height, width), np.inf, np.float32)
-    layers["clipped"] = np.zeros((height, width), np.float32)
     return layers
 
 
-def _fill_layers(layers, rows: slice, gbuffer: GBuffer, terms, unclamped, eye, view_axis) -> None:
-    """Average one band's per-sample terms and geometry into the (H, W, …) layers."""
+def _empty_layers(traced: TracedScene) -> dict[str, np.ndarray]:
+    """The `AOV_LAYERS`, in their order: the shading layers zeroed, copies of the traced geometry layers."""
+    height, width, _ = traced.shape
+    shading = {name: np.zeros((height, width, 3), np.float32) for name in AOV_NAMES}
+    shading["clipped"] = np.zeros((height, width), np.float32)
+    return {name: shading[name] if name in shading else traced.geometry[name].copy() for name in AOV_LAYERS}
+
+
+def _fill_geometry(layers, rows: slice, gbuffer: GBuffer, eye, view_axis) -> None:
+    """Average one band's per-sample geometry into the (H, W, …) ``N``, ``P`` and ``Z`` layers."""
     hit = gbuffer.mask
     count = hit.sum(axis=2)
-    for name in AOV_NAMES:
-        full = np.zeros(gbuffer.shape + (3,), np.float32)
-        full[hit] = terms[name]
-        layers[name][rows] = full.mean(axis=2)
     safe = np.maximum(count, 1)[..., None]
     normal = (gbuffer.N * hit[..., None]).sum(axis=2)
     length = np.linalg.norm(normal, axis=-1, keepdims=True)
@@ -277,4 +411,13 @@ def _fill_layers(layers, rows: slice, gbuffer: GBuffer, terms, unclamped, eye, v
     layers["P"][rows] = (gbuffer.P * hit[..., None]).sum(axis=2) / safe
     depth = ((gbuffer.P - eye) @ view_axis) * hit
     layers["Z"][rows] = np.where(count > 0, depth.sum(axis=2) / np.maximum(count, 1), np.inf)
-    layers["clipped"][rows] = ((unclamped > 1.0).any(axis=-1) & hit).mean(axis=2)
+
+
+def _fill_shading(layers, band: _Band, terms, unclamped) -> None:
+    """Average one band's per-sample terms and clip flags into the (H, W, …) term and ``clipped`` layers."""
+    hit = band.mask
+    for name in AOV_NAMES:
+        full = np.zeros(hit.shape + (3,), np.float32)
+        full[hit] = terms[name]
+        layers[name][band.rows] = full.mean(axis=2)
+    layers["clipped"][band.rows] = ((unclamped > 1.0).any(axis=-1) & hit).mean(axis=2)
