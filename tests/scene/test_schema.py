@@ -36,7 +36,7 @@ class TestDefaultsAreTheValueObjects:
             (("render", "samples"), RenderSettings, "samples"),
             (("output", "name"), OutputSettings, "name"),
             (("output", "png", "bits"), OutputSettings, "png_bits"),
-            (("output", "aovs"), OutputSettings, "aov_layout"),
+            (("output", "aovs"), OutputSettings, "aovs"),
         ],
     )
     def test_schema_default_is_the_field_default(self, path, owner, name):
@@ -121,17 +121,29 @@ class TestJsonSchema:
             (grid.start, grid.end, grid.step)
 
 
-class TestAovLayout:
-    """``[output] aovs``: where a render's AOV layers go, layers of one EXR part or a second part."""
+class TestOutputAovs:
+    """``[output] aovs``: false (no AOV layers), true or "layers" (layers of one EXR part), "parts" (a second part)."""
 
     def scene(self, **output):
         return scene_from_dict({"camera": {"position": [0, 0, 5]}, "output": output})
 
-    def test_default_is_layers(self):
-        assert self.scene().output.aov_layout == "layers" == dataclass_default(OutputSettings, "aov_layout")
+    def test_default_is_none_as_layers(self):
+        output = self.scene().output
+        assert (output.aovs, output.aov_layout) == (False, "layers")
+        assert dataclass_default(OutputSettings, "aovs") is False
+        assert dataclass_default(OutputSettings, "aov_layout") == "layers"
 
-    def test_parts_in_any_case(self):
-        assert self.scene(aovs="Parts").output.aov_layout == "parts"
+    @pytest.mark.parametrize(("given", "aovs", "layout"), [(False, False, "layers"), (True, True, "layers"),
+                                                           ("layers", True, "layers"), ("Parts", True, "parts")])
+    def test_a_flag_or_a_layout_in_any_case(self, given, aovs, layout):
+        output = self.scene(aovs=given).output
+        assert (output.aovs, output.aov_layout) == (aovs, layout)
+
+    def test_a_number_is_refused(self):
+        with pytest.raises(InputError) as caught:
+            self.scene(aovs=1)
+        assert (caught.value.key, caught.value.value) == ("output.aovs", 1)
+        assert "expected true, false or one of 'layers', 'parts'" in caught.value.reason
 
     def test_anything_else_is_keyed_with_a_suggestion(self):
         with pytest.raises(InputError) as caught:
@@ -139,9 +151,10 @@ class TestAovLayout:
         assert caught.value.key == "output.aovs" and caught.value.value == "part"
         assert "parts" in str(caught.value)
 
-    def test_json_schema_enum(self):
+    def test_json_schema_states_a_flag_or_a_layout(self):
         aovs = json_schema()["properties"]["output"]["properties"]["aovs"]
-        assert aovs["enum"] == ["layers", "parts"] and aovs["default"] == "layers"
+        assert aovs["oneOf"] == [{"type": "boolean"}, {"type": "string", "enum": ["layers", "parts"]}]
+        assert aovs["default"] is False
 
 
 class TestJSONSchemaStatesTheConstraints:

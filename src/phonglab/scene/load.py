@@ -21,7 +21,8 @@ from .._keys import set_key
 from .._lookup import choose, suggest
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
-from ..geometry.objects import Box, Plane, Sphere, Transform, load_mesh
+from ..geometry.mtl import MtlMaterial, obj_materials
+from ..geometry.objects import MAX_MESH_BYTES, Box, Plane, Sphere, Transform, load_mesh, load_mesh_parts
 from ..io.files import read_limited
 from ..io.toml import parse_toml
 from ..model.light_model import LIGHT_MODEL_PRESETS, LightModel
@@ -272,36 +273,120 @@ def _spectral_light(light: Any, kind: str, given: dict[str, Any], values: dict[s
     return SpectralLight(light, **terms)
 
 
-def _objects(raw: object, materials: tuple[tuple[str, Material], ...], context: _Context) -> tuple[Any, ...]:
-    index_of = {name: i for i, (name, _) in enumerate(materials)}
-    objects = []
-    for where, kind, table in _typed_entries(raw, "objects", context):
-        values = context.read(table, SCHEMA["objects"][kind], where)
-        ids = {}
-        for key, id_key in (("material", "material_id"), ("back_material", "back_material_id")):
-            name = values.pop(key)
-            try:
-                ids[id_key] = -1 if name is None else index_of[choose(name, index_of, "material",
-                                                                      key=f"{where}.{key}")]
-            except InputError as error:
-                raise context.located(error, None) from None
+class _MaterialTable:
+    """The scene's materials while its objects are read.
+
+    First the ``[materials]`` tables, then each MTL material a mesh uses (once per name), unless a
+    ``[materials.NAME]`` table of its name overrides it.
+    """
+
+    def __init__(self, materials: tuple[tuple[str, Material], ...], spectral: tuple[SpectralMaterial, ...],
+                 model: LightModel, context: _Context) -> None:
+        self.materials, self.spectral = list(materials), list(spectral)
+        self.index = {name: i for i, (name, _) in enumerate(materials)}
+        self.given = dict(self.index)  # the [materials.NAME] tables alone
+        self.read: dict[str, MtlMaterial] = {}
+        self.model, self.context = model, context
+
+    def id_of(self, name: str, key: str) -> int:
+        """The id of the ``[materials.NAME]`` table ``name``, or a `SceneError` keyed ``key``."""
+        try:
+            return self.index[choose(name, self.given, "material", key=key)]
+        except InputError as error:
+            raise self.context.located(error, None) from None
+
+    def usemtl_id(self, name: str, library: Mapping[str, MtlMaterial], where: str) -> int:
+        """The id of an OBJ's ``usemtl name`` at ``where`` (``FILE:LINE``): the scene's table, else the MTL's."""
+        if name in self.given:
+            return self.index[name]
+        if name not in library:
+            raise SceneError("no such material in the OBJ's MTL files or the scene's [materials]", key="usemtl",
+                             value=name, source=where)
+        mtl = library[name]
+        if name in self.read:
+            if self.read[name] != mtl:
+                raise SceneError(f"differs from the material of this name at {self.read[name].location()}; a "
+                                 f"[materials.{name!r}] table would replace both", key="newmtl", value=name,
+                                 source=mtl.location())
+            return self.index[name]
+        material, spectral = _mtl_material(mtl, self.model, self.context)
+        self.read[name], self.index[name] = mtl, len(self.materials)
+        self.materials.append((name, material))
+        self.spectral.append(spectral)
+        return self.index[name]
+
+
+def _mtl_material(mtl: MtlMaterial, model: LightModel, context: _Context) -> tuple[Material, SpectralMaterial]:
+    """``mtl``'s terms as a `Material` and a `SpectralMaterial` (its colours upsampled like any RGB triple)."""
+    terms: dict[str, Any] = mtl.terms()
+    try:
+        for term, role in _MATERIAL_TERMS:
+            terms[term] = context.colour(terms[term], role, term)
+        material = Material(**{term: context.rgb(terms[term], role) for term, role in _MATERIAL_TERMS},
+                            shininess=terms["shininess"])
+        model.check_material(material)
+        return material, SpectralMaterial(**terms)
+    except InputError as error:  # keyed by the term: name the MTL statement and its line instead
+        term = error.key or ""
+        raise SceneError(error.reason, key=mtl.statement(term), value=error.value,
+                         source=mtl.location(term)) from None
+
+
+def _objects(raw: object, table: _MaterialTable, context: _Context) -> tuple[Any, ...]:
+    objects: list[Any] = []
+    for where, kind, entry in _typed_entries(raw, "objects", context):
+        values = context.read(entry, SCHEMA["objects"][kind], where)
+        names = {"material_id": values.pop("material"), "back_material_id": values.pop("back_material")}
+        ids = {id_key: None if name is None else table.id_of(name, f"{where}.{id_key.removesuffix('_id')}")
+               for id_key, name in names.items()}
         transform = context.build(Transform, where, translate=values.pop("translate"),
                                   rotate=values.pop("rotate"), scale=values.pop("scale"))
         del values["type"]
-        objects.append(_object(kind, values, ids, transform, where, context))
+        if kind == "mesh":
+            objects.extend(_mesh(values, ids, transform, where, table, context))
+            continue
+        factory = {"sphere": Sphere, "plane": Plane, "box": Box}[kind]
+        back = -1 if ids["back_material_id"] is None else ids["back_material_id"]
+        objects.append(context.build(factory, where, **values, material_id=ids["material_id"],
+                                     back_material_id=back, transform=transform))
     return tuple(objects)
 
 
-def _object(kind: str, values: dict[str, Any], ids: dict[str, int], transform: Transform, where: str,
-            context: _Context) -> Any:
-    if kind == "mesh":
-        path = Path(values["path"])
-        path = path if path.is_absolute() else context.folder / path
-        if not path.is_file():
-            raise context.error(f"{where}.path", "no such mesh file", values["path"])
-        return context.build(load_mesh, where, path=path, smooth=values["smooth"], transform=transform, **ids)
-    factory = {"sphere": Sphere, "plane": Plane, "box": Box}[kind]
-    return context.build(factory, where, **values, **ids, transform=transform)
+def _mesh(values: dict[str, Any], ids: dict[str, int | None], transform: Transform, where: str,
+          table: _MaterialTable, context: _Context) -> tuple[Any, ...]:
+    """A mesh entry's `Mesh` objects: one, or one per material its OBJ's ``usemtl`` groups use."""
+    path = Path(values["path"])
+    path = path if path.is_absolute() else context.folder / path
+    if not path.is_file():
+        raise context.error(f"{where}.path", "no such mesh file", values["path"])
+    back = -1 if ids["back_material_id"] is None else ids["back_material_id"]
+    common = {"smooth": values["smooth"], "back_material_id": back, "transform": transform}
+    statements = None
+    if path.suffix.lower() == ".obj":
+        try:
+            statements = obj_materials(read_limited(path, "mesh", ValueError, limit=MAX_MESH_BYTES)
+                                       .decode("utf-8", errors="replace"))
+        except ValueError as error:
+            raise context.located(error, where) from None
+    if not statements or not statements.uses:
+        if ids["material_id"] is None:
+            raise context.error(f"{where}.material", "required key is missing")
+        return (context.build(load_mesh, where, path=path, material_id=ids["material_id"], **common),)
+    try:
+        library = statements.read_libraries(path.parent, values["path"])
+    except InputError as error:
+        raise error.within(None, cls=SceneError) from None
+    materials = {name: table.usemtl_id(name, library, f"{values['path']}:{line}")
+                 for name, line in statements.uses}
+    try:
+        return load_mesh_parts(path, materials, material_id=ids["material_id"], **common)
+    except InputError as error:
+        if error.key == "material_id":
+            raise context.error(f"{where}.material", "required key is missing (faces come before the first "
+                                "usemtl)") from None
+        raise context.located(error, where) from None
+    except ValueError as error:
+        raise context.located(error, where) from None
 
 
 _DISPLAY_OPTIONS = ("white", "ocio_config", "ocio_display", "ocio_view")
@@ -319,11 +404,17 @@ def _output(raw: object, context: _Context) -> OutputSettings:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name):
         raise context.error("output.name", "must be a plain file name (letters, digits, . _ -)", name)
     return OutputSettings(
-        name=name, exr_half=exr["half"], exr_compression=exr["compression"], aov_layout=values["aovs"],
+        name=name, exr_half=exr["half"], exr_compression=exr["compression"], aovs=values["aovs"] is not False,
+        aov_layout=values["aovs"] if isinstance(values["aovs"], str) else "layers",
         png_bits=png["bits"],
         exposure=values["exposure"] if png["exposure"] is None else png["exposure"], display=values["display"],
         encoding=values["encoding"], dither_seed=values["dither_seed"],
         display_options=tuple((key, values[key]) for key in _DISPLAY_OPTIONS if values[key] is not None))
+
+
+def output_settings(table: object, *, label: str) -> OutputSettings:
+    """Validate an ``[output]`` table alone (``phonglab display``'s options); errors name ``label``."""
+    return _output(table, _Context(label, Path.cwd()))
 
 
 def _check_gl_limits(model: LightModel, materials: tuple[tuple[str, Material], ...], lights: tuple[Any, ...],
@@ -391,7 +482,9 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     materials, spectral_materials = _materials(data.get("materials"), context)
     lights, spectral_lights = _lights(data.get("lights"), context)
     _check_gl_limits(render.model, materials, lights, context)
-    objects = _objects(data.get("objects"), materials, context)
+    table = _MaterialTable(materials, spectral_materials, render.model, context)
+    objects = _objects(data.get("objects"), table, context)
+    materials, spectral_materials = tuple(table.materials), tuple(table.spectral)
     output = _output(data.get("output"), context)
     if sha256 is None:
         sha256 = hashlib.sha256(repr(_canonical(data)).encode()).hexdigest()

@@ -31,8 +31,8 @@ from ..spectra.spectrum import MAX_BLACKBODY, MIN_STEP
 from .colours import parse_colour
 from .types import OutputSettings, RenderSettings
 
-__all__ = ["MAX_COLOUR", "MAX_DEPTH", "MAX_EXPOSURE", "MIN_WHITE", "REQUIRED", "SCHEMA", "SECTIONS", "Field",
-           "default_of", "field_of", "json_schema", "read_table"]
+__all__ = ["AOV_LAYOUTS", "MAX_COLOUR", "MAX_DEPTH", "MAX_EXPOSURE", "MIN_WHITE", "REQUIRED", "SCHEMA", "SECTIONS",
+           "Field", "default_of", "field_of", "json_schema", "read_table"]
 
 REQUIRED: Final = object()
 """The default of a key that must be given."""
@@ -176,6 +176,19 @@ def _colour(value: object, key: str) -> object:
         raise error.within(key) from None
 
 
+AOV_LAYOUTS: Final = ("layers", "parts")
+"""``output.aovs`` as a string: write the AOV layers, as layers of the one part or in a second part."""
+
+
+def _aovs(value: object, key: str) -> object:
+    """``output.aovs``: ``true``/``false``, or a layout of `AOV_LAYOUTS` (which writes them too)."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str):
+        return as_choice(value, key, AOV_LAYOUTS)
+    raise InputError(f"expected true, false or one of {', '.join(map(repr, AOV_LAYOUTS))}", key=key, value=value)
+
+
 KINDS: dict[str, Callable[[object, str], Any]] = {
     "number": _number,
     "boolean": as_flag,
@@ -185,6 +198,7 @@ KINDS: dict[str, Callable[[object, str], Any]] = {
     "vec4": _vector(4),
     "colour": _colour,
     "scale": _scale,
+    "aovs": _aovs,
 }
 """Every kind but ``integer`` (whose check also needs the field's minimum, see `Field.check`)."""
 
@@ -333,8 +347,8 @@ def _output() -> dict[str, Any]:
 
     return {
         "name": output("name", "string", "Base name of the output files"),
-        "aovs": output("aov_layout", "string", "Where AOV layers go when written (render --aovs): layers of "
-                       "the one EXR part, or parts (beauty R, G, B, A, then aovs)", choices=("layers", "parts")),
+        "aovs": output("aovs", "aovs", "Write the AOV layers (as render --aovs): true or \"layers\", layers of "
+                       "the one EXR part; \"parts\", a second part (beauty R, G, B, A, then aovs)"),
         "exposure": output("exposure", "number", "Exposure of the PNG in EV (stops)", bounds=_EXPOSURE),
         "display": output("display", "string", "Display transform of the PNG (phonglab displays lists them)",
                           choices=tuple(DISPLAYS)),
@@ -403,7 +417,11 @@ SCHEMA: dict[str, Any] = {
                                    bounds=_POSITIVE)},
         "box": {**_OBJECT_COMMON, "center": F("vec3", (0.0, 0.0, 0.0), "Centre, object units"),
                 "size": F("vec3", (1.0, 1.0, 1.0), "Edge lengths, object units", bounds=_POSITIVE)},
-        "mesh": {**_OBJECT_COMMON, "path": F("string", REQUIRED, "OBJ/PLY/STL file, relative to the scene file"),
+        "mesh": {**_OBJECT_COMMON,
+                 "material": F("string", None, "Name of a [materials.NAME] table, for the faces no OBJ usemtl "
+                               "names (required where there are such faces)"),
+                 "path": F("string", REQUIRED, "OBJ/PLY/STL file, relative to the scene file; an OBJ's usemtl "
+                           "groups take their MTL material, or the [materials.NAME] table of that name"),
                  "smooth": field_of(load_mesh, "smooth", "boolean",
                                     "Interpolated vertex normals (true) or flat faces (false)")},
     },
@@ -442,6 +460,7 @@ _JSON_KINDS: dict[str, dict[str, Any]] = {
             "normalise": {"type": "boolean"}}, "additionalProperties": False,
             "minProperties": 1}]},
     "scale": {"oneOf": [_NUMBER, {**_NUMBERS, "minItems": 3, "maxItems": 3}]},
+    "aovs": {"oneOf": [{"type": "boolean"}, {"type": "string", "enum": list(AOV_LAYOUTS)}]},
 }
 
 

@@ -82,6 +82,8 @@ class OutputSettings:
         Write half floats (values beyond ±65504 are clamped) instead of 32-bit floats.
     exr_compression
         OpenEXR compression.
+    aovs
+        Whether a render writes the AOV layers (`phonglab.render.RenderResult.aovs`) into the EXR.
     aov_layout
         Where the AOV layers go when a render writes them: ``"layers"``, channels of the one part beside
         R, G, B, A; ``"parts"``, a second part ``aovs`` after the ``beauty`` part (R, G, B, A), so a reader
@@ -104,6 +106,7 @@ class OutputSettings:
     name: str = "render"
     exr_half: bool = False
     exr_compression: str = "zip"
+    aovs: bool = False
     aov_layout: str = "layers"
     png_bits: int = 8
     exposure: float = 0.0
