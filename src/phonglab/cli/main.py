@@ -14,15 +14,16 @@ import json
 import re
 import sys
 import time
+import tomllib
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TypeVar
 
 from .. import __version__
+from .._keys import format_key, parse_key, set_key
 from .._lookup import choose
-from ..batch.executors import one_line
-from ..errors import InputError
+from ..errors import InputError, SceneError
 from ..metadata import metadata
 from . import batch
 from .exit_codes import ExitCode
@@ -52,12 +53,14 @@ def _parser() -> argparse.ArgumentParser:
         "(scene-linear, unclamped float32) and OUTDIR/<name>.png (exposure, clamp to [0, 1], sRGB encode). "
         "Existing files are replaced only once the new ones are complete.",
     )
-    render.add_argument("scene", nargs="?", type=Path, help="scene file (default: the built-in default scene)")
+    render.add_argument("scene", nargs="?", type=Path,
+                        help="scene file, or - to read it from standard input (relative paths in it then resolve "
+                        "against the working folder; default: the built-in default scene)")
     render.add_argument("-o", "--output", type=Path, default=Path("out"), metavar="OUTDIR",
                         help="output folder, created if needed (default: ./out)")
     render.add_argument("--aovs", action="store_true",
                         help="add EXR layers ambient/diffuse/specular/emission.RGB, N.XYZ, P.XYZ, Z and clipped.Y "
-                        "(as layers, or with output.aovs = \"parts\" in a second part)")
+                        "(as output.aovs = true; output.aovs = \"parts\" puts them in a second part)")
     render.add_argument("--width", type=int, help="override render.width (pixels)")
     render.add_argument("--height", type=int, help="override render.height (pixels)")
     render.add_argument("--samples", type=int, help="override render.samples (n for n×n per pixel)")
@@ -65,15 +68,22 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--clamp", choices=("none", "final"), help="override render.clamp")
     render.add_argument("--exposure", type=float, metavar="EV", help="override output.exposure (stops)")
     render.add_argument("--bits", type=int, choices=(8, 16), help="override output.png.bits")
-    render.add_argument("--half", action="store_true", help="write a half-float EXR (output.exr.half)")
+    half = render.add_mutually_exclusive_group()
+    half.add_argument("--half", action="store_true", help="write a half-float EXR (output.exr.half = true)")
+    half.add_argument("--no-half", action="store_true", help="write a 32-bit float EXR (output.exr.half = false)")
+    _colour_space_option(render)
     render.add_argument("--name", help="override output.name (base name of the files)")
     _display_options(render, default=None)
-    render.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary line")
+    _set_option(render, "any scene key")
+    _quiet_option(render, "no progress and no summary line")
 
-    commands.add_parser("schema", help="print the scene file format as a JSON Schema",
-                        description="Print the scene file format as a JSON Schema (draft 2020-12) for editors.")
-    commands.add_parser("displays", help="list the display transforms (--display NAME)",
-                        description="List the display transforms, one line each.")
+    schema = commands.add_parser("schema", help="print the scene file format as a JSON Schema",
+                                 description="Print the scene file format as a JSON Schema (draft 2020-12) for "
+                                 "editors.")
+    _quiet_option(schema, "accepted for scripts (the command writes nothing on stderr)")
+    displays = commands.add_parser("displays", help="list the display transforms (--display NAME)",
+                                   description="List the display transforms, one line each.")
+    _quiet_option(displays, "accepted for scripts (the command writes nothing on stderr)")
 
     compare = commands.add_parser(
         "compare",
@@ -83,13 +93,17 @@ def _parser() -> argparse.ArgumentParser:
         "unclamped supersampling difference. With --rgb-vs-spectral (a spectral scene): rgb.exr, spectral.exr, "
         "delta_e.png (with a colour bar) and delta_e.json.",
     )
-    compare.add_argument("input", type=Path, help="a render (.exr) or a scene file (.toml)")
+    compare.add_argument("input", type=Path, help="a render (.exr), a scene file (.toml), or - for a scene on "
+                         "standard input")
     compare.add_argument("-o", "--output", type=Path, default=Path("compare"), metavar="OUTDIR",
                          help="output folder, created if needed (default: ./compare)")
     compare.add_argument("--rgb-vs-spectral", action="store_true",
                          help="render a spectral scene in RGB and in spectral mode and map their ΔE2000")
     compare.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     _display_options(compare, default="reinhard")
+    _colour_space_option(compare)
+    _set_option(compare, "any scene key, for a scene")
+    _quiet_option(compare, "no progress and no summary line")
 
     display = commands.add_parser(
         "display",
@@ -106,7 +120,8 @@ def _parser() -> argparse.ArgumentParser:
     display.add_argument("--exposure", type=float, default=0.0, metavar="EV", help="exposure in stops (default 0)")
     display.add_argument("--bits", type=int, choices=(8, 16), default=8, help="bits per channel (default 8)")
     _display_options(display, default="clip")
-    display.add_argument("-q", "--quiet", action="store_true", help="no lines on stderr but errors and warnings")
+    _set_option(display, "output keys: output.exposure, output.png.bits, output.display …")
+    _quiet_option(display, "no lines on stderr but errors and warnings")
 
     batch.add_command(commands)
     return parser
@@ -124,6 +139,68 @@ def _display_options(parser: argparse.ArgumentParser, default: str | None) -> No
     parser.add_argument("--ocio-view", metavar="NAME", help="OpenColorIO view")
 
 
+def _colour_space_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--colour-space", metavar="NAME", help="override render.colour_space: the working space, "
+                        "by name or OCIO interop ID (sRGB, ACEScg, Rec.2020, Display P3, lin_ap1_scene …)")
+
+
+def _set_option(parser: argparse.ArgumentParser, keys: str) -> None:
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                        help=f"set a key ({keys}) to a TOML value, e.g. lights[0].diffuse=[1, 0.9, 0.8]; a bare "
+                        "word is a string (render.model=opengl); repeatable; applied after the other options")
+
+
+def _quiet_option(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument("-q", "--quiet", action="store_true", help=what)
+
+
+_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.+-]*")
+"""A ``--set`` value taken as a string when it is not TOML (``render.model=opengl``)."""
+
+
+def _settings(args: argparse.Namespace, section: str | None = None) -> dict[tuple[str | int, ...], object]:
+    """The ``--set KEY=VALUE`` options: {key path: value}, later ones winning; ``section``: the keys allowed."""
+    settings: dict[tuple[str | int, ...], object] = {}
+    for text in args.settings:
+        key, equals, value = (part.strip() for part in text.partition("="))
+        if not equals:
+            raise InputError("expected KEY=VALUE", value=text, source="--set")
+        try:
+            path = parse_key(key)
+        except InputError as error:
+            raise error.within(source="--set") from None
+        if section is not None and path[0] != section:
+            raise InputError(f"phonglab {args.command} takes {section} keys only", key=key, source="--set")
+        settings[path] = _toml_value(value, key)
+    return settings
+
+
+def _toml_value(text: str, key: str) -> object:
+    """The TOML value ``text`` (a bare word: the string), for ``--set`` ``key``."""
+    try:
+        document = tomllib.loads(f"value = {text}")
+    except tomllib.TOMLDecodeError:
+        document = {"value": text} if _BARE_WORD.fullmatch(text) else {}
+    if list(document) != ["value"]:
+        raise InputError("not a TOML value (quote a string: output.name='\"a b\"')", key=key, value=text,
+                         source="--set")
+    return document["value"]
+
+
+def _from_settings(error: InputError, settings: dict[tuple[str | int, ...], object]) -> InputError:
+    """``error``, said to come from ``--set`` where it is keyed on the way to, at or below one of ``settings``."""
+    key = error.key or ""
+    for path in settings:
+        dotted = format_key(path)
+        if key and any(a == b or a.startswith((f"{b}.", f"{b}[")) for a, b in ((key, dotted), (dotted, key))):
+            return type(error)(error.reason, key=key, value=error.value, source="--set")
+    return error
+
+
+_STDIN = "<stdin>"
+"""What a scene read from standard input (``-``) is called in errors and in the files' provenance."""
+
+
 def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
     """The scene keys the render options set: {(section, …, key): value} for the options given.
 
@@ -137,28 +214,42 @@ def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
         ("output", "display"): args.display, ("output", "encoding"): args.encoding,
         ("output", "dither_seed"): args.dither_seed, ("output", "ocio_config"): args.ocio_config,
         ("output", "ocio_display"): args.ocio_display, ("output", "ocio_view"): args.ocio_view,
-        ("output", "png", "bits"): args.bits, ("output", "exr", "half"): True if args.half else None,
+        ("output", "png", "bits"): args.bits, ("render", "colour_space"): args.colour_space,
+        ("output", "exr", "half"): True if args.half else False if args.no_half else None,
     }
     return {keys: value for keys, value in given.items() if value is not None}
 
 
-def _load_scene(path: Path | None, overrides: dict[tuple[str, ...], object]):
-    """The scene file (default: the built-in one) with ``overrides`` applied."""
-    from ..scene.load import DEFAULT_SCENE, load_scene
+def _load_scene(path: Path | None, args: argparse.Namespace, overrides: dict[tuple[str, ...], object]):
+    """The scene file (default: the built-in one; ``-``: standard input) with ``overrides``, then ``--set``."""
+    from ..io.files import read_stream
+    from ..scene.load import DEFAULT_SCENE, load_scene, scene_from_toml
 
-    return load_scene(DEFAULT_SCENE if path is None else path, overrides)
+    settings = _settings(args)
+    changes = {**overrides, **settings}
+    try:
+        if path is not None and str(path) == "-":
+            if sys.stdin is None or sys.stdin.isatty():
+                raise InputError("reads the scene from standard input, which is a terminal: pipe one in "
+                                 "(cat scene.toml | phonglab render -)", source="-")
+            content = read_stream(sys.stdin.buffer, _STDIN, "scene", SceneError)
+            return scene_from_toml(content, label=_STDIN, folder=Path.cwd(), source=Path(_STDIN),
+                                   overrides=changes)
+        return load_scene(DEFAULT_SCENE if path is None else path, changes)
+    except InputError as error:
+        raise _from_settings(error, settings) from None
 
 
 def _render(args: argparse.Namespace) -> int:
     from ..output import write_outputs
     from ..render import render
 
-    scene = _load_scene(args.scene, _overrides(args))
+    scene = _load_scene(args.scene, args, _overrides(args))
     settings = scene.render
     progress = Progress(sys.stderr, label=f"rendering {settings.width}×{settings.height}", quiet=args.quiet,
                         delay=_BAR_DELAY)
     start = time.perf_counter()
-    result = render(scene, aovs=args.aovs, progress=progress)
+    result = render(scene, aovs=args.aovs or scene.output.aovs, progress=progress)
     paths = _reporting_warnings(write_outputs, scene, result, args.output)
     if not args.quiet:
         elapsed = time.perf_counter() - start
@@ -184,15 +275,12 @@ _PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 def _display(args: argparse.Namespace) -> int:
     from ..display.transforms import DISPLAYS
     from ..output import read_radiance, write_display
-    from ..scene.types import OutputSettings
 
     choose(args.display, DISPLAYS, "display", key="--display")
     name = args.input.stem if args.name is None else args.name
     if not _PLAIN_NAME.fullmatch(name):
         raise InputError("must be a plain file name (letters, digits, . _ -)", key="--name", value=name)
-    settings = OutputSettings(name=name, png_bits=args.bits, exposure=_exposure(args), display=args.display,
-                              encoding=args.encoding or "srgb", dither_seed=args.dither_seed,
-                              display_options=tuple(_display_params(args).items()))
+    settings = _display_settings(args, name)
     radiance = read_radiance(args.input)
     outdir = args.input.parent if args.output is None else args.output
     path = _reporting_warnings(write_display, radiance, outdir, settings)
@@ -201,6 +289,23 @@ def _display(args: argparse.Namespace) -> int:
         print(f"phonglab: {args.input.name}: working space {radiance.space.name} ({origin})", file=sys.stderr)
         print(f"phonglab: wrote {path}", file=sys.stderr)
     return ExitCode.OK
+
+
+def _display_settings(args: argparse.Namespace, name: str):
+    """``display``'s options, then its ``--set output.…`` keys, as the `OutputSettings` a scene's [output] makes."""
+    from ..scene.load import output_settings
+
+    given = {"encoding": args.encoding, "dither_seed": args.dither_seed, **_display_params(args)}
+    table = {"name": name, "exposure": _exposure(args), "display": args.display, "png": {"bits": args.bits},
+             **{key: value for key, value in given.items() if value is not None}}
+    settings = _settings(args, section="output")
+    document = {"output": table}
+    try:
+        for path, value in settings.items():
+            set_key(document, path, value)
+        return output_settings(document["output"], label=f"phonglab {args.command}")
+    except InputError as error:
+        raise _from_settings(error.within(source="--set") if error.source is None else error, settings) from None
 
 
 def _schema(args: argparse.Namespace) -> int:
@@ -234,8 +339,10 @@ def _compare(args: argparse.Namespace) -> int:
     encoding = args.encoding or "srgb"
     read_from = ""  # said once the files are written: a failing command prints its error line alone
     if args.input.suffix.lower() == ".exr":
-        if args.rgb_vs_spectral:
-            raise InputError("needs a scene file, not a render", key="--rgb-vs-spectral", source=args.input.name)
+        scene_only = {"--rgb-vs-spectral": args.rgb_vs_spectral, "--colour-space": args.colour_space,
+                      "--set": args.settings}
+        for option in (option for option, given in scene_only.items() if given):
+            raise InputError("needs a scene file, not a render", key=option, source=args.input.name)
         rgb, space, attribute = read_render(args.input)
         read_from = (f"phonglab: {args.input.name}: working space {space} "
                      f"({f'from {attribute}' if attribute else 'assumed: no colour-space attribute'})\n")
@@ -243,23 +350,26 @@ def _compare(args: argparse.Namespace) -> int:
         provenance = metadata(source=args.input.name, working_space=space,
                               working_space_from=attribute or "assumed")
     else:
-        scene = _load_scene(args.input, {})
+        given = {("render", "colour_space"): args.colour_space}
+        scene = _load_scene(args.input, args, {keys: value for keys, value in given.items() if value is not None})
         if args.rgb_vs_spectral:
             from ..reports.spectral import write_rgb_vs_spectral
 
             paths = write_rgb_vs_spectral(scene, args.output)
-            print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+            if not args.quiet:
+                print(f"phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
             return ExitCode.OK
         from ..output import provenance as scene_provenance
         from ..render import render
 
-        progress = Progress(sys.stderr, label="rendering", delay=_BAR_DELAY)
+        progress = Progress(sys.stderr, label="rendering", quiet=args.quiet, delay=_BAR_DELAY)
         result = render(scene, keep_samples=True, progress=progress)
         rgb, space, samples = result.over_background(), scene.render.colour_space, result.samples
         provenance = scene_provenance(scene)
     paths = write_compare(args.output, rgb, display, ev=exposure, working_space=space,
                           encoding=encoding, samples=samples, provenance=provenance, **_display_params(args))
-    print(f"{read_from}phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    if not args.quiet:
+        print(f"{read_from}phonglab: wrote {', '.join(str(p) for p in paths.values())}", file=sys.stderr)
     return ExitCode.OK
 
 
@@ -334,6 +444,8 @@ def _describe(error: Exception, args: argparse.Namespace) -> str:
     if exhausted:
         detail = " ".join(str(error).split())
         return f"{_subject(args)}: {exhausted} ({type(error).__name__}{f': {detail}' if detail else ''})"
+    from ..batch.executors import one_line
+
     return one_line(error)
 
 

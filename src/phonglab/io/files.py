@@ -2,15 +2,16 @@
 
 A path that names a FIFO, a device (``/dev/zero``), a socket or a folder is refused before it is opened, so a
 read can neither block forever nor run until memory is exhausted; a regular file larger than the limit is
-refused without reading it.
+refused without reading it. A stream (standard input) is read up to the limit and refused beyond it.
 """
 
 from __future__ import annotations
 
 import os
 import stat
+from typing import BinaryIO
 
-__all__ = ["MAX_TEXT_BYTES", "check_regular", "read_limited"]
+__all__ = ["MAX_TEXT_BYTES", "check_regular", "read_limited", "read_stream"]
 
 MAX_TEXT_BYTES = 16 * 2**20
 """The largest text input (scene file, jobs file, CSV spectrum) read, in bytes: 16 MiB."""
@@ -111,4 +112,20 @@ def read_limited(path: str | os.PathLike[str], kind: str, error: type[ValueError
             raise _unreadable(path, kind, error, failure) from None
     if len(content) > limit:
         raise error(too_large)
+    return content
+
+
+def read_stream(stream: BinaryIO, name: str, kind: str, error: type[ValueError] = ValueError,
+                limit: int = MAX_TEXT_BYTES) -> bytes:
+    """Read a stream (standard input) to its end, at most ``limit`` bytes.
+
+    Raises
+    ------
+    error
+        ``NAME: the KIND file is larger than N MiB`` once more than ``limit`` bytes arrive (reading stops
+        there).
+    """
+    content = stream.read(limit + 1)
+    if len(content) > limit:
+        raise error(f"{name}: the {kind} file is larger than {limit // 2**20} MiB")
     return content

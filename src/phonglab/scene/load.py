@@ -166,8 +166,9 @@ def _colorimetry(raw: object, render: dict[str, Any], context: _Context) -> str:
     context.grid = grid
 
     def build() -> Colorimetry:
-        return context.build(Colorimetry, where, grid=grid, space=space, white=white,
-                             adaptation=values["adaptation"], upsampling=values["upsampling"])
+        colorimetry: Colorimetry = context.build(Colorimetry, where, grid=grid, space=space, white=white,
+                                                 adaptation=values["adaptation"], upsampling=values["upsampling"])
+        return colorimetry
 
     # Defaults in an RGB scene cannot fail: built when a spectrum needs it. Anything given is checked now.
     context.use_colorimetry(build, now=bool(raw) or render["mode"] == "spectral")
