@@ -11,6 +11,8 @@ import tempfile
 import types
 from pathlib import Path
 
+from _bench_report_speed import SPEED_TARGETS, speed_markdown, speed_targets
+
 TARGETS = {
     "shading": "phonglab RGB ≤ 0.5× llvmpipe's time",
     "spectral": "spectral ≤ 1.05× RGB frame time",
@@ -29,30 +31,39 @@ def loglog_fit(x, y) -> tuple[float, float]:
 
 
 def evaluate_targets(results: dict) -> list[dict]:
+    """Issue 12's rows (`speed_targets`), then the shading kernel's; ``pass`` None where not measured."""
     def target(key, value, passed, shown):
         return {"name": key, "goal": TARGETS[key], "value": value, "shown": shown,
                 "pass": None if passed is None else bool(passed)}
 
-    rows = []
-    impls = results["peer"].get("implementations", {})
+    rows = speed_targets(results)
+    peer = results.get("peer", {})
+    impls = peer.get("implementations", {})
     if "llvmpipe" in impls:
         ratio = impls["phonglab_rgb"]["ratio_to_llvmpipe"]
         rows.append(target("shading", ratio, ratio <= 0.5, f"{ratio:.2f}×"))
     else:
-        rows.append(target("shading", None, None, "llvmpipe skipped"))
-    ratio = results["peer"].get("spectral_to_rgb")
+        rows.append(target("shading", None, None, "llvmpipe skipped" if peer else "not measured"))
+    ratio = peer.get("spectral_to_rgb")
     rows.append(target("spectral", ratio, None if ratio is None else ratio <= 1.05,
                        "spectral skipped" if ratio is None else f"{ratio:.3f}×"))
-    b = results["scaling"]["exponent"]
-    rows.append(target("exponent", b, 0.95 <= b <= 1.05, f"b = {b:.3f}"))
-    sizes = results["memory"]["sizes"]
-    ok = all(r["peak_mb"] <= r["allowed_mb"] for r in sizes)
-    per_pixel = max(r["bytes_per_pixel_above_baseline"] for r in sizes)
-    baseline = max(r["baseline_mb"] for r in sizes)
-    rows.append(target("memory", per_pixel, ok, f"baseline ≤ {baseline:.0f} MB, ≤ {per_pixel:.1f} B/px above it"))
-    batch = results["batch"]
+    if "scaling" in results:
+        b = results["scaling"]["exponent"]
+        rows.append(target("exponent", b, 0.95 <= b <= 1.05, f"b = {b:.3f}"))
+    else:
+        rows.append(target("exponent", None, None, "not measured"))
+    if "memory" in results:
+        sizes = results["memory"]["sizes"]
+        ok = all(r["peak_mb"] <= r["allowed_mb"] for r in sizes)
+        per_pixel = max(r["bytes_per_pixel_above_baseline"] for r in sizes)
+        baseline = max(r["baseline_mb"] for r in sizes)
+        rows.append(target("memory", per_pixel, ok,
+                           f"baseline ≤ {baseline:.0f} MB, ≤ {per_pixel:.1f} B/px above it"))
+    else:
+        rows.append(target("memory", None, None, "not measured"))
+    batch = results.get("batch", {"skipped": "not measured"})
     if batch.get("skipped"):
-        rows.append(target("batch", None, None, "batch skipped"))
+        rows.append(target("batch", None, None, batch["skipped"]))
     else:
         speedup = batch["speedup_2_over_1"]
         rows.append(target("batch", speedup, speedup >= 1.8, f"{speedup:.2f}×"))
@@ -65,11 +76,34 @@ def _ms(seconds: float | None) -> str:
 
 def markdown(results: dict) -> str:
     m = results["machine"]
+    llvmpipe = next((results[name]["llvmpipe"] for name in ("frame", "peer")
+                     if "llvmpipe" in results.get(name, {})), None)
     lines = [f"# phonglab benchmark{' (smoke)' if results['smoke'] else ''}", "",
              f"`{results['command']}` on {m['cpu']} ({m['cpus']} CPUs), {m['threads']} threads for numba and "
              f"llvmpipe; Python {m['python']}, numpy {m['numpy']}, numba {m['numba']}"
-             + (f", {results['peer']['llvmpipe']['renderer']} / {results['peer']['llvmpipe']['version']}"
-                if "llvmpipe" in results["peer"] else "") + f". {results['finished']}.", ""]
+             + (f", {llvmpipe['renderer']} / {llvmpipe['version']}" if llvmpipe else "")
+             + f". {results['finished']}.", "", *speed_markdown(results)]
+    for name, section in (("peer", _peer_md), ("spectral", _spectral_md), ("scaling", _scaling_md),
+                          ("memory", _memory_md), ("batch", _batch_md)):
+        if name in results:
+            lines += section(results)
+    lines += ["", "## Shading kernel targets", "", "| target | measured | result |", "|---|---|---|"]
+    for t in results["targets"]:
+        if t["name"] in SPEED_TARGETS:
+            continue
+        verdict = "skipped" if t["pass"] is None else ("pass" if t["pass"] else "**miss**")
+        lines.append(f"| {t['goal']} | {t['shown']} | {verdict} |")
+    if results.get("plot"):
+        lines += ["", f"![scaling]({results['plot']})"]
+    else:
+        lines += ["", f"No plot: {results.get('plot_skipped')}."]
+    return "\n".join(lines) + "\n"
+
+
+
+
+def _peer_md(results: dict) -> list[str]:
+    lines: list[str] = []
     peer = results["peer"]
     lines += [f"## Shading, same G-buffer ({peer['width']}×{peer['height']}, {peer['lights']} point and spot "
               "lights, slide model, float32)", "",
@@ -92,6 +126,11 @@ def markdown(results: dict) -> str:
     for note in peer["notes"]:
         lines.append(f"\n- {note}")
     lines.append("")
+    return lines
+
+
+def _spectral_md(results: dict) -> list[str]:
+    lines: list[str] = []
     spectral = results["spectral"]
     lines += ["## Spectral: factorised weights vs brute force per wavelength", ""]
     if spectral.get("skipped"):
@@ -108,10 +147,16 @@ def markdown(results: dict) -> str:
                   f"Agreement: max abs diff {d['max_abs']:.2e} (peak {d['reference_peak']:.3f}, "
                   f"{d['max_rel_to_peak']:.1e} of it). Weights built once in "
                   f"{spectral['weights_first_build_s'] * 1e3:.0f} ms (RGB upsampling included)."]
+    peer = results.get("peer", {})
     if "spectral_to_rgb" in peer:
         lines.append(f"Spectral frame / RGB frame (paired, {peer['width']}×{peer['height']}): "
                      f"{peer['spectral_to_rgb']:.3f}.")
     lines.append("")
+    return lines
+
+
+def _scaling_md(results: dict) -> list[str]:
+    lines: list[str] = []
     scaling = results["scaling"]
     series = scaling["exponent_by_series"]
     affine = scaling["affine"]
@@ -133,6 +178,11 @@ def markdown(results: dict) -> str:
         lines.append(f"| {p['series']} | {p['threads']} | {p['width']}×{p['height']} | {p['pixels'] / 1e6:.2f} | "
                      f"{p['lights']} | {_ms(p['median_s'])} | {p['pixel_lights_per_s'] / 1e6:,.0f} |")
     lines.append("")
+    return lines
+
+
+def _memory_md(results: dict) -> list[str]:
+    lines: list[str] = []
     memory = results["memory"]
     lines += ["## Peak memory of one `shade()` (fresh process per size)", "",
               "| size | Mpx | baseline MB | peak MB | bytes/px above baseline | of which shade() adds | allowed MB |",
@@ -144,14 +194,11 @@ def markdown(results: dict) -> str:
     lines += ["", f"Linear fit of peak against pixels: {memory['fitted_bytes_per_pixel']:.1f} B/px + "
               f"{memory['fitted_intercept_mb']:.0f} MB. The G-buffer the process holds (P and N, float32) is "
               "24 B/px of it.", ""]
-    e2e = results["end_to_end"]
-    lines += ["## End to end: `phonglab render` of the default scene (EXR + PNG)", "",
-              "| run | wall s | render + write s (as reported) |", "|---|---:|---:|",
-              f"| cold ({'fresh NUMBA_CACHE_DIR, compilation included' if e2e['fresh_cache'] else 'existing cache'}) "
-              f"| {e2e['cold_s']:.2f} | {e2e['cold_render_and_write_s'] or float('nan'):.2f} |",
-              f"| warm (median of {len(e2e['runs']) - 1}) | {e2e['warm_s']:.2f} | "
-              f"{e2e['warm_render_and_write_s'] or float('nan'):.2f} |", "",
-              f"`{e2e['command']}` ({e2e['width']}×{e2e['height']}, the scene's own supersampling).", ""]
+    return lines
+
+
+def _batch_md(results: dict) -> list[str]:
+    lines: list[str] = []
     batch = results["batch"]
     lines += ["## Batch", ""]
     if batch.get("skipped"):
@@ -172,15 +219,7 @@ def markdown(results: dict) -> str:
                   "jobs' own timings alone, 2 workers would be "
                   + ("–" if batch["steady_state_speedup_2_over_1"] is None
                      else f"{batch['steady_state_speedup_2_over_1']:.2f}×") + " faster."]
-    lines += ["", "## Targets", "", "| target | measured | result |", "|---|---|---|"]
-    for t in results["targets"]:
-        verdict = "skipped" if t["pass"] is None else ("pass" if t["pass"] else "**miss**")
-        lines.append(f"| {t['goal']} | {t['shown']} | {verdict} |")
-    if results.get("plot"):
-        lines += ["", f"![scaling]({results['plot']})"]
-    else:
-        lines += ["", f"No plot: {results.get('plot_skipped')}."]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def plot(results: dict, path: Path) -> str | None:
@@ -197,6 +236,8 @@ def plot(results: dict, path: Path) -> str | None:
         return "matplotlib is not installed (pip install '.[bench]')"
     import numpy as np
 
+    if "scaling" not in results or "memory" not in results:
+        return "the scaling and memory sections were not run"
     scaling = results["scaling"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
     panels = ((axes[0], "resolution", "pixels", "pixels"), (axes[1], "lights", "lights", "lights"))
@@ -217,11 +258,11 @@ def plot(results: dict, path: Path) -> str | None:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_title(f"resolution ({scaling['resolution_series_lights']} lights)")
     axes[1].set_title("lights ({}×{})".format(*scaling["lights_series_size"]))
-    impls = results["peer"].get("implementations", {})
-    peer_pixels = results["peer"]["width"] * results["peer"]["height"]
+    peer = results.get("peer", {})
+    impls = peer.get("implementations", {})
     for name, marker, label in (("llvmpipe", "s", "llvmpipe GLSL"), ("numpy", "^", "naive numpy")):
         if name in impls:
-            axes[0].loglog([peer_pixels], [impls[name]["median_s"] * 1e3], marker, label=label)
+            axes[0].loglog([peer["width"] * peer["height"]], [impls[name]["median_s"] * 1e3], marker, label=label)
     axes[0].legend(fontsize=8)
     axes[1].legend(fontsize=8)
     memory = results["memory"]["sizes"]

@@ -17,8 +17,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "bench.py"
-SECTIONS = ("peer", "spectral", "scaling", "memory", "end_to_end", "batch")
-TARGETS = ("shading", "spectral", "exponent", "memory", "batch")
+SECTIONS = ("frame", "processes", "start_up", "sweep", "kernel", "peer", "spectral", "scaling", "memory", "batch")
+TARGETS = ("frame", "process", "first_render", "start_up", "sweep", "kernel",
+           "shading", "spectral", "exponent", "memory", "batch")
 
 
 @pytest.fixture(scope="module")
@@ -127,13 +128,71 @@ def test_scaling_and_memory_sections(bench):
         assert row["peak_kb"] - row["baseline_kb"] > 0
 
 
-def test_end_to_end_and_batch_sections(bench):
+def _timed(entry) -> bool:
+    return _positive(entry["median_s"]) and len(entry["times_s"]) >= 1 and all(map(_positive, entry["times_s"]))
+
+
+def _mesa_ran(section: dict) -> bool:
+    """Whether the llvmpipe peer ran in ``section``; where it did not, a note says why (and Mesa is optional)."""
+    if "llvmpipe" in section["times"]:
+        return True
+    assert not os.environ.get("PHONGLAB_REQUIRE_MESA"), "PHONGLAB_REQUIRE_MESA is set but llvmpipe did not run"
+    assert any(note.startswith("llvmpipe skipped") for note in section["notes"])
+    return False
+
+
+def test_frame_section_and_the_rasterising_peer(bench):
     _, results = bench
-    e2e = results["end_to_end"]
-    assert _positive(e2e["cold_s"]) and _positive(e2e["warm_s"])
-    for run in e2e["runs"]:
-        assert any(name.endswith(".exr") for name in run["outputs"])
-        assert any(name.endswith(".png") for name in run["outputs"])
+    frame = results["frame"]
+    assert _timed(frame["times"]["phonglab"])
+    if not _mesa_ran(frame):
+        pytest.skip("OSMesa is not available")
+    assert "llvmpipe" in frame["llvmpipe"]["renderer"] and _timed(frame["times"]["llvmpipe"])
+    assert _positive(frame["ratio"]) and _positive(frame["paired_ratio"])
+    # llvmpipe rasterising the scene and phonglab tracing it shade the same samples: the same picture except
+    # for a few samples on silhouettes, where a facet edge and the exact outline pass a sample differently.
+    agreement = frame["agreement"]
+    assert agreement["peak"] > 1.0  # the bulb's emission: the picture is lit, not black
+    assert agreement["p99_9_abs"] < 1e-4
+    assert agreement["fraction_above_1e-4"] < 1e-3
+    assert frame["coverage_agreement"]["p99_abs"] == 0.0
+
+
+def test_processes_start_up_and_sweep_sections(bench):
+    _, results = bench
+    processes = results["processes"]
+    assert _timed(processes["times"]["phonglab"])
+    assert {name.rsplit(".", 1)[-1] for name in processes["outputs"]} == {"exr", "png"}
+    if _mesa_ran(processes):
+        assert _timed(processes["times"]["llvmpipe"]) and _positive(processes["ratio"])
+    start_up = results["start_up"]
+    assert _timed(start_up["times"]["version"]) and _timed(start_up["times"]["small_render"])
+    sweep = results["sweep"]
+    assert sweep["files"] == 12  # data/jobs/shininess_exposure.toml: 4 shininess × 3 exposures
+    assert _timed(sweep["times"]["reuse"])
+    if "no_reuse" in sweep["times"]:
+        assert _timed(sweep["times"]["no_reuse"]) and _positive(sweep["speedup"])
+    else:
+        assert any("--no-reuse" in note for note in sweep["notes"])
+
+
+def test_kernel_section(bench):
+    _, results = bench
+    kernel = results["kernel"]
+    if kernel.get("skipped"):
+        pytest.skip(kernel["skipped"])
+    implementations = kernel["implementations"]
+    assert _timed(implementations["phonglab"])
+    if "glsl_specialised" not in implementations:
+        assert not os.environ.get("PHONGLAB_REQUIRE_MESA")
+        pytest.skip("OSMesa is not available")
+    # the shader specialised for the lights evaluates the same model: the same picture to float32 rounding
+    assert implementations["glsl_specialised"]["difference_to_phonglab"] < 1e-4
+    assert _positive(kernel["ratio"])
+
+
+def test_batch_section(bench):
+    _, results = bench
     batch = results["batch"]
     if batch.get("skipped"):
         pytest.skip(batch["skipped"])
@@ -145,8 +204,8 @@ def test_end_to_end_and_batch_sections(bench):
 def test_table_and_plot(bench):
     out, results = bench
     table = (out / "bench.md").read_text(encoding="utf-8")
-    for heading in ("## Shading", "## Spectral", "## Scaling", "## Peak memory", "## End to end", "## Batch",
-                    "## Targets"):
+    for heading in ("## Issue 12 targets", "### Frame", "### Processes", "### Start-up", "### Sweep", "## Shading",
+                    "## Spectral", "## Scaling", "## Peak memory", "## Batch", "## Shading kernel targets"):
         assert heading in table
     if results["plot"] is None:
         assert "matplotlib" in results["plot_skipped"]
