@@ -51,7 +51,33 @@ def test_features_load_only_their_dependency(code, loaded):
     assert heavy_modules_after(code) == loaded
 
 
-def test_loading_a_mesh_loads_trimesh_only():
-    loaded = heavy_modules_after(f"from phonglab.geometry import load_mesh\nload_mesh({str(TEAPOT)!r})")
+def test_loading_a_mesh_loads_trimesh_only(tmp_path):
+    stl = tmp_path / "triangle.stl"
+    stl.write_text("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                   "endloop\nendfacet\nendsolid t\n")
+    loaded = heavy_modules_after(f"from phonglab.geometry import load_mesh\nload_mesh({str(stl)!r})")
     assert "trimesh" in loaded
     assert loaded <= {"trimesh", "embreex"}  # trimesh's own ray module imports embreex where it is installed
+
+
+def test_loading_a_plain_obj_loads_no_heavy_module():
+    """The teapot (v, vn and f a//a lines) is read by phonglab.geometry.obj, not trimesh."""
+    assert heavy_modules_after(f"from phonglab.geometry import load_mesh\nload_mesh({str(TEAPOT)!r})") == set()
+
+
+def test_import_phonglab_loads_no_numpy():
+    report = "import json, sys; print(json.dumps('numpy' in sys.modules))"
+    result = subprocess.run([sys.executable, "-c", f"import phonglab\n{report}"], capture_output=True, text=True,
+                            check=True, timeout=300)
+    assert json.loads(result.stdout) is False
+
+
+def test_loading_the_rgb_default_scene_loads_neither_colour_science_nor_trimesh():
+    code = "from phonglab.scene.load import DEFAULT_SCENE, load_scene\nload_scene(DEFAULT_SCENE)"
+    assert heavy_modules_after(code) == set()
+
+
+def test_a_spectral_scene_loads_colour_science_when_it_is_read():
+    code = ("from phonglab.scene.load import DEFAULT_SCENE, load_scene\n"
+            "load_scene(DEFAULT_SCENE, {('render', 'mode'): 'spectral'})")
+    assert "colour" in heavy_modules_after(code)

@@ -1,18 +1,19 @@
 """phonglab: the Phong illumination model of the slides and of OpenGL's fixed-function pipeline, in linear light.
 
-The value objects (lights, materials, the light model: everything `phonglab.model` exports) import at once;
-`shade` and the other shading names load the compiled kernel (numba) on first use, so ``import phonglab`` and
-``import phonglab.io`` stay light.
+Every public name loads on first use (PEP 562): the value objects (lights, materials, the light model:
+everything `phonglab.model` exports) with numpy, `shade` and the other shading names with the compiled kernel
+(numba). So ``import phonglab`` (and ``phonglab --version``) imports neither numpy nor anything after it.
 """
 
 from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from . import model as _model
-from .model.light_model import *  # noqa: F403  (from the modules: a type checker follows one level of * only)
-from .model.lights import *  # noqa: F403
-from .model.materials import *  # noqa: F403
+if TYPE_CHECKING:  # what the names below resolve to, for type checkers
+    from .model.light_model import *  # noqa: F403  (from the modules: a type checker follows one level of * only)
+    from .model.lights import *  # noqa: F403
+    from .model.materials import *  # noqa: F403
+    from .shading import AOV_NAMES, ShadingWeights, shade  # noqa: F401
 
 try:
     __version__ = version("phonglab")
@@ -20,19 +21,27 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
 _LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading"}
-"""Public name → the subpackage it is loaded from on first access."""
+"""Public names not in `phonglab.model` → the subpackage each is loaded from on first access."""
 
-__all__ = [*_model.__all__, *_LAZY, "__version__"]
+
+def _public() -> list[str]:
+    """``__all__``: `phonglab.model`'s names, the shading names and ``__version__``."""
+    return [*import_module(".model", __name__).__all__, *_LAZY, "__version__"]
 
 
 def __getattr__(name: str) -> Any:
-    """Load the shading names on first use (PEP 562)."""
-    if name in _LAZY:
+    """Load a public name on first use (PEP 562); ``__all__`` too (``from phonglab import *``)."""
+    if name == "__all__":
+        value: Any = _public()
+    elif name in _LAZY:
         value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    elif not name.startswith("_") and name in (model := import_module(".model", __name__)).__all__:
+        value = getattr(model, name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_public()))

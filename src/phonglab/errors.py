@@ -15,9 +15,8 @@ knows the file, a table that knows the key prefix) use `InputError.within`, neve
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any, Final, Self, TypeVar, overload
-
-import numpy as np
 
 __all__ = ["NO_VALUE", "InputError", "JobsError", "PhonglabError", "SceneError", "join_key"]
 
@@ -51,7 +50,8 @@ def describe_value(value: object) -> str:
     ``repr`` for Python values, a compact list for arrays, and non-finite floats written the way a TOML file
     holds them (``nan``, ``inf``).
     """
-    if isinstance(value, np.ndarray):
+    np = sys.modules.get("numpy")  # not imported: the value is no array (``phonglab --version`` loads no numpy)
+    if np is not None and isinstance(value, np.ndarray):
         # legacy=False: importing colour-science switches numpy's global printing to its 1.13 style
         return np.array2string(value, separator=", ", threshold=12, legacy=False)
     if isinstance(value, float) and not math.isfinite(value):
