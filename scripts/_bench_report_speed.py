@@ -41,12 +41,13 @@ def speed_targets(results: dict) -> list[dict]:
     """Issue 12's rows, in its order; ``pass`` None where a section was not run or its feature is missing."""
     frame, processes = results.get("frame"), results.get("processes")
     rows = [_ratio_row("frame", frame, 0.6, _size(frame)), _ratio_row("process", processes, 0.6, _size(processes))]
-    if processes and "first_render_s" in processes:
-        first = processes["first_render_s"]
-        rows.append(_row("first_render", first, first <= 6.0, f"{first:.2f} s{_size(processes)}"))
+    start_up = results.get("start_up")
+    if start_up and "first_render_s" in start_up:
+        first = start_up["first_render_s"]
+        rows.append(_row("first_render", first, first <= 6.0, "{:.2f} s at {}×{}".format(
+            first, *start_up["first_render_size"])))
     else:
         rows.append(_row("first_render", None, None, "not measured (smoke run or section not run)"))
-    start_up = results.get("start_up")
     if start_up:
         version, small = (start_up["times"][name]["median_s"] for name in ("version", "small_render"))
         rows.append(_row("start_up", [version, small], version <= 0.15 and small <= 0.8,
@@ -100,9 +101,6 @@ def speed_markdown(results: dict) -> list[str]:
     if processes:
         lines += [f"### Processes: scene file to EXR + PNG at {processes['width']}×{processes['height']}", "",
                   "| process | median s | runs |", "|---|---:|---:|"]
-        if "first_render_s" in processes:
-            lines.append(f"| `{processes['command']}`, empty numba cache (first render) | "
-                         f"{processes['first_render_s']:.2f} | 1 |")
         times = processes["times"]
         lines.append(f"| `{processes['command']}` | {_s(times['phonglab'])} | {len(times['phonglab']['times_s'])} |")
         if "llvmpipe" in times:
@@ -111,18 +109,28 @@ def speed_markdown(results: dict) -> list[str]:
         lines += ["", *(f"- {note}" for note in processes["notes"]), ""]
     start_up = results.get("start_up")
     if start_up:
-        lines += ["### Start-up", "", "| command | median s | runs |", "|---|---:|---:|",
+        lines += [f"### Start-up (`{start_up['source']}`)", "", "| command | median s | runs |", "|---|---:|---:|",
                   f"| `python -m phonglab --version` | {_s(start_up['times']['version'])} | {start_up['repeats']} |",
                   f"| `python -m phonglab render --width {start_up['width']} --height {start_up['height']}` | "
-                  f"{_s(start_up['times']['small_render'])} | {start_up['repeats']} |", ""]
+                  f"{_s(start_up['times']['small_render'])} | {start_up['repeats']} |"]
+        if "first_render_s" in start_up:
+            lines.append("| `python -m phonglab render --width {} --height {}`, empty numba cache (first render) | "
+                         "{:.3f} | 1 |".format(*start_up["first_render_size"], start_up["first_render_s"]))
+        lines.append("")
     sweep = results.get("sweep")
     if sweep:
         size = "" if sweep["size"][0] is None else " at {}×{}".format(*sweep["size"])
-        lines += [f"### Sweep: `phonglab batch {sweep['jobs_file']} -j {sweep['workers']}`{size}", "",
+        lines += [f"### Sweep: `phonglab batch {sweep['jobs_file']} -j {sweep['workers']}`{size} "
+                  f"(`{sweep['source']}`)", "",
                   "| path | median s | runs |", "|---|---:|---:|",
                   f"| reuse (default) | {_s(sweep['times']['reuse'])} | {sweep['repeats']} |"]
         if "no_reuse" in sweep["times"]:
             lines.append(f"| `--no-reuse` | {_s(sweep['times']['no_reuse'])} | {sweep['repeats']} |")
+        for name, row in sweep.get("by_workers", {}).items():
+            lines.append(f"| `-j {name[1:]}`: reuse / `--no-reuse` | {row['reuse_median_s']:.3f} / "
+                         f"{row['no_reuse_median_s']:.3f} ({row['speedup']:.2f}× faster) | {sweep['repeats']} |")
+        if "identical_bytes" in sweep:
+            lines += ["", f"Reuse and `--no-reuse` wrote identical bytes: {sweep['identical_bytes']}."]
         lines += ["", *(f"- {note}" for note in sweep["notes"]), ""]
     kernel = results.get("kernel")
     if kernel and not kernel.get("skipped"):

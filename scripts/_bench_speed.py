@@ -5,14 +5,17 @@ frame
     rasterising peer's steady frame (`_raster_peer.RasterPeer.frame`: llvmpipe draws the same samples and
     resolves them, the picture read back), interleaved; the peer's picture checked against phonglab's.
 processes
-    Whole processes that read the scene and write EXR + PNG: ``python -m phonglab render`` first with an empty
-    numba cache (fresh ``NUMBA_CACHE_DIR``: the first render), then warm, interleaved with the peer process
-    (``python scripts/_raster_peer.py``).
+    Whole processes that read the scene and write EXR + PNG, warm: ``python -m phonglab render`` interleaved
+    with the peer process (``python scripts/_raster_peer.py``).
 start_up
-    ``python -m phonglab --version`` and a 64×36 render of the default scene, warm.
+    ``python -m phonglab --version``, a 64×36 render of the default scene, warm, and the first 1080p render with
+    an empty numba cache: `bench_startup.measure`.
 sweep
-    ``python -m phonglab batch`` of ``data/jobs/shininess_exposure.toml`` (12 jobs) with one worker, against
-    the same with ``--no-reuse`` (each job rendered alone) where the option exists; each run into a fresh folder.
+    ``python -m phonglab batch`` of ``data/jobs/shininess_exposure.toml`` (12 jobs) against the same with
+    ``--no-reuse`` (each job rendered alone), each run into a fresh folder: `bench_batch.measure_sweep`.
+
+The smoke run (and a run where those functions do not exist yet) times start-up and the sweep here instead,
+more cheaply: no first render, one worker, small pictures.
 kernel
     `phonglab.shade` on a viewer-facing 1920×1080 G-buffer with 8 point lights against llvmpipe running a GLSL
     shader specialised for those lights: `bench_shade.measure_shade`, where it exists.
@@ -130,11 +133,6 @@ def bench_processes(settings: dict) -> dict:
                     "peer_command": f"python scripts/_raster_peer.py --width {width} --height {height} -o TMP"}
     with tempfile.TemporaryDirectory(prefix="phonglab-bench-") as folder:
         root = Path(folder)
-        if settings["fresh_cache"]:
-            env = {**USER_ENVIRONMENT, "NUMBA_CACHE_DIR": str(root / "numba-cache")}
-            result["first_render_s"] = _run(_render_command(width, height, root / "cold"), env)
-        else:
-            result["notes"].append("first render: the normal numba cache was used (smoke run)")
         calls = {"phonglab": lambda out: _run(_render_command(width, height, out))}
         peer, why = _peer(default_scene(8, 8))
         if peer is None:
@@ -152,12 +150,24 @@ def bench_processes(settings: dict) -> dict:
 
 
 def bench_start_up(settings: dict) -> dict:
+    """``--version``, the 64×36 render and the first 1080p render with an empty numba cache.
+
+    From `bench_startup.measure` where it exists and ``settings`` ask for it (``first_render``); else
+    ``--version`` and the small render timed here, interleaved, without the first render.
+    """
+    measure = _measure("bench_startup", "measure") if settings.get("first_render") else None
+    if measure is not None:
+        medians = measure(settings["repeats"], 1)
+        return {"width": 64, "height": 36, "repeats": settings["repeats"], "source": "bench_startup.measure",
+                "first_render_s": medians["first_render_1080p"], "first_render_size": [1920, 1080],
+                "times": {"version": {"median_s": medians["version"]},
+                          "small_render": {"median_s": medians["render_64x36"]}}}
     width, height = settings["width"], settings["height"]
     with tempfile.TemporaryDirectory(prefix="phonglab-bench-") as folder:
         calls = {"version": lambda out: _run([sys.executable, "-m", "phonglab", "--version"]),
                  "small_render": lambda out: _run(_render_command(width, height, out))}
         times = interleaved(_fresh(Path(folder), calls), settings["repeats"])
-    return {"width": width, "height": height, "repeats": settings["repeats"],
+    return {"width": width, "height": height, "repeats": settings["repeats"], "source": "scripts/_bench_speed.py",
             "times": {name: _timings(samples) for name, samples in times.items()}}
 
 
@@ -180,9 +190,27 @@ def _sweep_file(folder: Path, settings: dict) -> Path:
     return path
 
 
+def _sweep_from(measured: dict) -> dict:
+    """`bench_batch.measure_sweep`'s result in this module's layout (its ``-j 1`` row as the target's)."""
+    one = measured["runs"]["j1"]
+    times = {"reuse": _timings(one["reuse_s"]), "no_reuse": _timings(one["no_reuse_s"])}
+    return {"jobs_file": measured["jobs"], "size": [None, None], "workers": 1, "repeats": measured["repeat"],
+            "notes": [] if measured["identical_bytes"] else ["reuse and --no-reuse wrote different bytes"],
+            "source": "bench_batch.measure_sweep", "identical_bytes": measured["identical_bytes"], "files": 12,
+            "times": times, "speedup": one["speedup"],
+            "paired_speedup": 1.0 / paired_ratio(one["reuse_s"], one["no_reuse_s"]),
+            "by_workers": {name: {key: row[key] for key in ("reuse_median_s", "no_reuse_median_s", "speedup")}
+                           for name, row in measured["runs"].items()}}
+
+
 def bench_sweep(settings: dict) -> dict:
+    """`bench_batch.measure_sweep` where it exists and ``settings`` ask for it; else the sweep timed here."""
+    measure_sweep = _measure("bench_batch", "measure_sweep") if settings.get("measure_sweep") else None
+    if measure_sweep is not None:
+        return _sweep_from(measure_sweep(settings["repeats"]))
     result: dict = {"jobs_file": str(SWEEP.relative_to(ROOT)), "size": [settings.get("width"), settings.get("height")],
-                    "workers": settings["workers"], "repeats": settings["repeats"], "notes": []}
+                    "workers": settings["workers"], "repeats": settings["repeats"], "notes": [],
+                    "source": "scripts/_bench_speed.py"}
     with tempfile.TemporaryDirectory(prefix="phonglab-bench-") as folder:
         jobs = _sweep_file(Path(folder), settings)
         command = [sys.executable, "-m", "phonglab", "batch", str(jobs), "-j", str(settings["workers"]), "-q"]

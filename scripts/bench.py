@@ -10,9 +10,10 @@ Sections
 frame, processes, start_up, sweep, kernel
     Issue 12's targets, in `_bench_speed` (see its docstring): the default scene's frame in-process against
     the rasterising peer (`_raster_peer`: Mesa llvmpipe drawing the same 2×2 samples with the slide model
-    per fragment, checked to agree), whole ``phonglab render`` processes (first with an empty numba cache)
-    against the peer's process, ``--version`` and a 64×36 render, the 12-job sweep against ``--no-reuse``, and
-    ``shade()`` against a GLSL shader for the same 8 point lights.
+    per fragment, checked to agree), whole ``phonglab render`` processes against the peer's process,
+    ``--version``, a 64×36 render and the first render with an empty numba cache (`bench_startup.measure`), the
+    12-job sweep against ``--no-reuse`` (`bench_batch.measure_sweep`), and ``shade()`` against a GLSL shader
+    specialised for the same 8 point lights (`bench_shade.measure_shade`).
 peer, spectral, scaling, memory
     The shading kernel on one G-buffer, in `_bench_shading`: against llvmpipe's generic GLSL shader and naive
     numpy, factorised spectral weights against brute force per wavelength, the scaling of ``shade()`` with
@@ -28,7 +29,7 @@ given of the medians and as the median of same-round ratios. In this process num
 ``--threads`` threads each (``NUMBA_NUM_THREADS``, ``LP_NUM_THREADS``) and numpy's BLAS one; every process the
 benchmark starts (``phonglab``, the peer) runs under the environment the benchmark was started with.
 
-``--smoke`` runs all of it at tiny sizes (the first render then reuses the normal numba cache). Without OSMesa
+``--smoke`` runs all of it at tiny sizes (start-up without the first render, a small sweep). Without OSMesa
 the llvmpipe peers are skipped with a note, unless ``PHONGLAB_REQUIRE_MESA`` is set.
 """
 
@@ -59,9 +60,9 @@ SECTIONS = ("frame", "processes", "start_up", "sweep", "kernel", "peer", "spectr
 def full_settings() -> dict:
     return {
         "frame": {"width": 1920, "height": 1080, "repeats": 5},
-        "processes": {"width": 1920, "height": 1080, "repeats": 5, "fresh_cache": True},
-        "start_up": {"width": 64, "height": 36, "repeats": 7},
-        "sweep": {"workers": 1, "repeats": 3},
+        "processes": {"width": 1920, "height": 1080, "repeats": 5},
+        "start_up": {"width": 64, "height": 36, "repeats": 7, "first_render": True},
+        "sweep": {"workers": 1, "repeats": 3, "measure_sweep": True},
         "kernel": {"width": 1920, "height": 1080, "lights": 8, "repeats": 9},
         "peer": {"width": 1920, "height": 1080, "lights": 8, "repeats": 9, "numpy_repeats": 3},
         "spectral": {"width": 1920, "height": 1080, "lights": 8, "repeats": 3},
@@ -75,7 +76,7 @@ def full_settings() -> dict:
 def smoke_settings() -> dict:
     return {
         "frame": {"width": 96, "height": 54, "repeats": 2},
-        "processes": {"width": 64, "height": 36, "repeats": 1, "fresh_cache": False},
+        "processes": {"width": 64, "height": 36, "repeats": 1},
         "start_up": {"width": 64, "height": 36, "repeats": 1},
         "sweep": {"workers": 1, "repeats": 1, "width": 48, "height": 27},
         "kernel": {"width": 96, "height": 54, "lights": 8, "repeats": 2},
