@@ -241,7 +241,8 @@ class TestDisplayAndCompareCommands:
         assert main(["compare", str(tmp_path / "tiny.exr"), "-o", str(out)]) == 0
         report = json.loads((out / "report.json").read_text())
         assert report["clipped"]["fraction_any"] > 0  # the emissive sphere
-        assert {p.name for p in out.iterdir()} == {"report.json", "report.md", "contact.png", "clipped.exr"}
+        assert {p.name for p in out.iterdir()} == {"report.json", "report.md", "contact.png", "clipped.exr",
+                                                   "report.html"}
 
     def test_compare_a_scene_includes_supersampling(self, scene_file, tmp_path):
         assert main(["compare", str(scene_file), "-o", str(tmp_path), "--display", "pbr-neutral"]) == 0

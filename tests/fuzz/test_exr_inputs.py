@@ -37,7 +37,7 @@ EXAMPLES = 240
 CASE_SECONDS = 60
 """The most one example may take before it counts as a hang."""
 
-_OUTPUTS = {"compare": {"report.json", "report.md", "contact.png", "clipped.exr"}}
+_OUTPUTS = {"compare": {"report.json", "report.md", "contact.png", "clipped.exr", "report.html"}}
 _ATTRIBUTES = ("channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
                "screenWindowCenter", "screenWindowWidth", "chromaticities", "colorInteropID", "type", "name",
                "chunkCount", "tiles")

@@ -267,7 +267,7 @@ class TestWriteCompare:
         samples = np.repeat(image[:, :, None], 2, axis=2)
         paths = write_compare(tmp_path / "out", image, samples=samples, provenance={"source": "t.exr"})
         assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-            "clipped.exr", "contact.png", "report.json", "report.md",
+            "clipped.exr", "contact.png", "report.html", "report.json", "report.md",
         ]
         report = json.loads(paths["report.json"].read_text())
         expected = compare_clamp(image)
@@ -329,7 +329,7 @@ class TestWriteCompare:
         # A (1, 1, 1) pixel is white on a P3 display too: it does not clip (phonglab issue 10).
         image = seven_over()
         paths = write_compare(tmp_path, image, encoding="display-p3")
-        assert sorted(paths) == ["clipped.exr", "contact.png", "report.json", "report.md"]
+        assert sorted(paths) == ["clipped.exr", "contact.png", "report.html", "report.json", "report.md"]
         report = json.loads(paths["report.json"].read_text())
         assert report["clipped"]["pixels"] == 7
         assert report["settings"]["encoding"] == "display-p3"

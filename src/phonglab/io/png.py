@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .atomic import atomic_output
 
-__all__ = ["DISPLAY_TAGS", "ENCODING_TAGS", "read_png", "write_png"]
+__all__ = ["DISPLAY_TAGS", "ENCODING_TAGS", "encode_png", "read_png", "write_png"]
 
 #: Rendering intent stored in the sRGB chunk: 0 = perceptual.
 SRGB_RENDERING_INTENT = 0
@@ -263,12 +263,22 @@ def write_png(
     TypeError
         If the dtype is not uint8/uint16 or a text key or value is not a str.
     """
-    array, bits = _check_image(encoded_uint)
-    extra = _colour_chunks(encoding) + [_text_chunk(k, v) for k, v in (text or {}).items()]
-    data = _encode(array, bits, extra)
+    data = encode_png(encoded_uint, text=text, encoding=encoding)
     with atomic_output(path) as tmp:
         Path(tmp).write_bytes(data)
     return Path(path)
+
+
+def encode_png(
+    encoded_uint: ArrayLike, *, text: Mapping[str, str] | None = None, encoding: str | None = "srgb"
+) -> bytes:
+    """The bytes of the PNG file :func:`write_png` writes (for embedding, e.g. as a ``data:`` URI).
+
+    Parameters, errors: as :func:`write_png`, without the path.
+    """
+    array, bits = _check_image(encoded_uint)
+    extra = _colour_chunks(encoding) + [_text_chunk(k, v) for k, v in (text or {}).items()]
+    return _encode(array, bits, extra)
 
 
 def _decode_text(kind: bytes, data: bytes) -> tuple[str, str]:

@@ -5,7 +5,7 @@ display (the slides' / OpenGL look) and a tone-mapped display (default the
 hue-preserving ``reinhard``) and returns a JSON-ready report;
 :func:`supersampling_difference` measures clamp-then-average against
 average-then-clamp over per-pixel samples; :func:`write_compare` writes
-``report.json``, ``report.md``, ``contact.png`` and ``clipped.exr`` into a
+``report.json``, ``report.md``, ``contact.png``, ``clipped.exr`` and ``report.html`` into a
 folder, each atomically, after every figure has been computed (bad input
 writes nothing).
 
@@ -66,21 +66,23 @@ from ..io.png import write_png
 from ..metadata import display_metadata, metadata
 from . import contact
 from .difference import delta_e2000_linear
+from .html import report_html
 
 __all__ = [
     "CHANNELS",
     "compare_clamp",
     "contact_image",
     "delta_e2000",
+    "figure_rows",
     "format_report_md",
     "read_render",
+    "report_notes",
+    "setting_rows",
     "supersampling_difference",
     "write_compare",
 ]
 
 CHANNELS = ("R", "G", "B")
-#: Colour-scale top of the overshoot heatmap: at least this many stops.
-MIN_HEATMAP_STOPS = 1.0
 
 
 def _non_finite_message(name: str, array: NDArray) -> str | None:
@@ -322,7 +324,7 @@ def supersampling_difference(
 
 def _heatmap_top(stops: NDArray[np.float64]) -> float:
     """Top of the heatmap scale: the largest stop rounded up, at least 1."""
-    return max(MIN_HEATMAP_STOPS, float(math.ceil(float(stops.max()))))
+    return max(contact.MIN_HEATMAP_STOPS, float(math.ceil(float(stops.max()))))
 
 
 def _stops(linear: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -385,16 +387,13 @@ def _percent(fraction: float) -> str:
     return f"{100.0 * fraction:.2f} %"
 
 
-def format_report_md(report: Mapping[str, object]) -> str:
-    """Render a :func:`compare_clamp` report (optionally with ``supersampling``) as Markdown.
+def figure_rows(report: Mapping[str, object]) -> list[tuple[str, str]]:
+    """The figures of a :func:`compare_clamp` report (optionally with ``supersampling``) as (name, value) text.
 
-    Returns
-    -------
-    str
-        A title, a table of the figures and a table of the settings.
+    The one wording and rounding of the figures, shared by ``report.md`` and ``report.html``.
     """
     image, clipped = report["image"], report["clipped"]
-    over, hue, settings = report["overshoot"], report["hue_shift"], report["settings"]
+    over, hue = report["overshoot"], report["hue_shift"]
     delta = hue["delta_e2000"]
     rows = [
         ("image", f"{image['width']} × {image['height']} pixels"),
@@ -423,27 +422,51 @@ def format_report_md(report: Mapping[str, object]) -> str:
              f"{supersampling['pixels_differing']} ({_percent(supersampling['fraction_pixels_differing'])})"),
             ("supersampling: max difference in 8-bit codes", f"{supersampling['max_abs_8bit']:.3g}"),
         ]
-    lines = ["# What clamping to [0, 1] does", "", "| figure | value |", "| --- | --- |"]
-    lines += [f"| {name} | {value} |" for name, value in rows]
-    lines += ["", "## Settings", "", "| setting | value |", "| --- | --- |"]
-    lines += [f"| {key} | {_md_value(value)} |" for key, value in settings.items()]
-    notes = [
-        "",
-        "Overshoot is each pixel's largest channel minus 1.0 after the exposure, in the "
-        "display's linear primaries; ΔE2000 includes lightness and chroma as well as hue.",
-    ]
+    return rows
+
+
+def setting_rows(report: Mapping[str, object]) -> list[tuple[str, str]]:
+    """The settings of a :func:`compare_clamp` report as (key, value) text."""
+    return [(key, _setting_text(value)) for key, value in report["settings"].items()]
+
+
+def report_notes(report: Mapping[str, object]) -> list[str]:
+    """The sentences under the tables: what overshoot and ΔE2000 mean, and a non-hue-preserving display."""
+    hue = report["hue_shift"]
+    notes = ["Overshoot is each pixel's largest channel minus 1.0 after the exposure, in the "
+             "display's linear primaries; ΔE2000 includes lightness and chroma as well as hue."]
     if not hue["hue_preserving"]:
         notes.append(f"Note: {hue['display']!r} is not hue-preserving, so ΔE2000 mixes its own hue changes in.")
-    return "\n".join(lines + notes) + "\n"
+    return notes
 
 
-def _md_value(value: object) -> str:
-    """One Markdown table cell for a setting."""
+def format_report_md(report: Mapping[str, object]) -> str:
+    """Render a :func:`compare_clamp` report (optionally with ``supersampling``) as Markdown.
+
+    Returns
+    -------
+    str
+        A title, a table of the figures, a table of the settings and the notes.
+    """
+    lines = ["# What clamping to [0, 1] does", "", "| figure | value |", "| --- | --- |"]
+    lines += [f"| {name} | {value} |" for name, value in figure_rows(report)]
+    lines += ["", "## Settings", "", "| setting | value |", "| --- | --- |"]
+    lines += [f"| {key} | {_md_escaped(value)} |" for key, value in setting_rows(report)]
+    return "\n".join([*lines, "", *report_notes(report)]) + "\n"
+
+
+def _md_escaped(text: str) -> str:
+    """``text`` with its pipes escaped for a Markdown table cell."""
+    return text.replace("|", "\\|")
+
+
+def _setting_text(value: object) -> str:
+    """One setting as text (a table cell)."""
     if isinstance(value, Mapping):
         return ", ".join(f"{k}={v}" for k, v in value.items()) or "none"
     if isinstance(value, (list, tuple)):
         return ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in value)
-    return str(value).replace("|", "\\|")
+    return str(value)
 
 
 def _clipped_layers(linear: NDArray[np.float64]) -> dict[str, tuple[NDArray, tuple[str, ...] | None]]:
@@ -493,13 +516,13 @@ def write_compare(
     -------
     dict of str to pathlib.Path
         ``{"report.json": ..., "report.md": ..., "contact.png": ...,
-        "clipped.exr": ...}``.
+        "clipped.exr": ..., "report.html": ...}`` (the page: `phonglab.reports.html`).
 
     Raises
     ------
     ValueError
         As :func:`compare_clamp`; nothing is written then (every figure and image is computed first, and
-        the four files are renamed into place only once all of them are written).
+        the five files are renamed into place only once all of them are written).
 
     Notes
     -----
@@ -523,6 +546,8 @@ def write_compare(
                                        working_space=working_space, encoding=encoding))
     report_json = json.dumps(report, indent=2, allow_nan=False) + "\n"
     report_md = format_report_md(report)
+    page = report_html(report, rgb, figures=figure_rows(report), settings=setting_rows(report),
+                       notes=report_notes(report), working_space=working_space, **display_params)
     linear_space = get_encoding(encoding).space
     return atomic_files(outdir, {
         "report.json": lambda tmp: tmp.write_text(report_json, encoding="utf-8"),
@@ -533,6 +558,7 @@ def write_compare(
             interop_id=linear_space.interop_id, layers=_clipped_layers(linear),
             attributes={**provenance, **display_metadata(display, encoding, ev),
                         **metadata(working_space=linear_space.name)}),
+        "report.html": lambda tmp: tmp.write_text(page, encoding="utf-8"),
     })
 
 

@@ -51,6 +51,12 @@ LEGEND_HEIGHT = 44
 #: Font size of labels and legends, pixels.
 FONT_SIZE = 13
 
+#: Weights of the grey an overshoot heatmap shows under the pixels that do not clip (Rec. 709 luma, on codes).
+GREY_WEIGHTS = (0.2126, 0.7152, 0.0722)
+#: That grey's share of the picture's luma.
+DIMMED = 0.4
+#: Colour-scale top of the overshoot heatmap: at least this many stops.
+MIN_HEATMAP_STOPS = 1.0
 #: Anchors of the false-colour ramp, 8-bit sRGB, from 0 to the top of the scale:
 #: dark blue, blue, cyan, green, yellow, orange, red, magenta.
 RAMP_ANCHORS = np.array(
@@ -127,7 +133,7 @@ def overshoot_heatmap(
     """
     stops = np.asarray(stops, dtype=np.float64)
     base = np.asarray(base, dtype=np.float64)
-    grey = 0.4 * (base @ np.array([0.2126, 0.7152, 0.0722]))
+    grey = DIMMED * (base @ np.array(GREY_WEIGHTS))
     dimmed = np.repeat(np.floor(grey + 0.5)[..., np.newaxis], 3, axis=-1).astype(np.uint8)
     coloured = false_colour(stops / max(float(max_stops), 1e-12))
     return np.where((stops > 0.0)[..., np.newaxis], coloured, dimmed)
