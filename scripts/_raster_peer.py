@@ -204,7 +204,10 @@ class RasterPeer:
         camera = scene.camera
         self._eye = np.asarray(camera.position, np.float64)
         view = np.linalg.inv(camera.world_from_camera)
-        self._view_projection = _perspective(camera, self.width / self.height, 0.05, 500.0) @ view
+        # y flipped, so that framebuffer row 0 (GL's bottom row) holds the picture's top row, as render()'s
+        # row 0 is: the picture is read back as it is, no copy to turn it over
+        flip = np.diag([1.0, -1.0, 1.0, 1.0])
+        self._view_projection = flip @ _perspective(camera, self.width / self.height, 0.05, 500.0) @ view
         self._materials = [material for _, material in scene.materials]
         self._draws = []  # (program, material index, vertex count, buffers, per-object uniforms)
         for index, obj in enumerate(scene.objects):
@@ -264,8 +267,10 @@ class RasterPeer:
                     "centre": np.asarray(obj.center), "radius": obj.radius}
         buffers = {"position": self._buffer(vertices.astype(np.float32))}
         elements = self._buffer(faces.ravel(), GL.GL_ELEMENT_ARRAY_BUFFER)
-        mirrored = np.linalg.det(matrix[:3, :3]) < 0
-        return self._spheres, obj.material_id, faces.size, buffers, (elements, mirrored), uniforms
+        # the projection's y flip mirrors the picture: outward faces wind clockwise on screen, unless the
+        # object's own transform mirrors it back
+        clockwise = np.linalg.det(matrix[:3, :3]) > 0
+        return self._spheres, obj.material_id, faces.size, buffers, (elements, clockwise), uniforms
 
     def close(self) -> None:
         self._context.close()
@@ -303,9 +308,9 @@ class RasterPeer:
                 GL.glDisable(GL.GL_CULL_FACE)
                 GL.glDrawArrays(GL.GL_TRIANGLES, 0, count)
             else:  # a sphere's proxy: its back faces would give the same hits again
-                index_buffer, mirrored = elements
+                index_buffer, clockwise = elements
                 GL.glEnable(GL.GL_CULL_FACE)
-                GL.glFrontFace(GL.GL_CW if mirrored else GL.GL_CCW)
+                GL.glFrontFace(GL.GL_CW if clockwise else GL.GL_CCW)
                 GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, index_buffer)
                 GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, None)
             for location in locations:
@@ -342,8 +347,14 @@ class RasterPeer:
 
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """(H, W, 3) premultiplied RGB and (H, W) coverage, float32, row 0 at the top (as `render`'s)."""
-        rgba = self._context.read()[::-1]
-        return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
+        GL = self.GL
+        rgb = np.empty((self.height, self.width, 3), np.float32)
+        alpha = np.empty((self.height, self.width), np.float32)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_FLOAT, rgb)
+        GL.glReadPixels(0, 0, self.width, self.height, GL.GL_ALPHA, GL.GL_FLOAT, alpha)
+        self._context.check("reading the picture")
+        return rgb, alpha
 
     def frame(self) -> tuple[np.ndarray, np.ndarray]:
         """One steady frame: `draw`, then `read`."""
