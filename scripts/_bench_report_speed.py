@@ -88,6 +88,10 @@ def speed_markdown(results: dict) -> list[str]:
                   "per pixel", "", "| implementation | median s | runs |", "|---|---:|---:|",
                   f"| phonglab `render()` (in this process, warm) | {_s(times['phonglab'])} | "
                   f"{len(times['phonglab']['times_s'])} |"]
+        for name, label in (("phonglab_trace", "of which tracing (`trace_scene`), alone"),
+                            ("phonglab_shade", "of which shading and supersampling (`shade_scene`), alone")):
+            if name in times:
+                lines.append(f"| {label} | {_s(times[name])} | {len(times[name]['times_s'])} |")
         if "llvmpipe" in times:
             a = frame["agreement"]
             lines += [f"| llvmpipe (`scripts/_raster_peer.py`): draw the samples, resolve, read back | "

@@ -97,6 +97,7 @@ def bench_frame(settings: dict) -> dict:
                     "repeats": settings["repeats"], "notes": []}
     picture = render(scene)  # and warm up
     calls = {"phonglab": lambda: render(scene)}
+    calls.update(_render_halves(scene))
     peer, why = _peer(scene)
     if peer is None:
         result["notes"].append(why)
@@ -112,6 +113,18 @@ def bench_frame(settings: dict) -> dict:
         result.update(_ratio(times, "phonglab", "llvmpipe"))
     result["times"] = {name: _timings(samples) for name, samples in times.items()}
     return result
+
+
+def _render_halves(scene) -> dict:
+    """The profile of `render`: its tracing and shading halves timed alone, where render.py has them."""
+    import phonglab.render as module
+
+    if not hasattr(module, "trace_scene") or not hasattr(module, "shade_scene"):
+        return {}
+    traced = module.trace_scene(scene)
+    module.shade_scene(scene, traced)  # warm up
+    return {"phonglab_trace": lambda: module.trace_scene(scene),
+            "phonglab_shade": lambda: module.shade_scene(scene, traced)}
 
 
 def _render_command(width: int, height: int, outdir: Path) -> list[str]:
