@@ -155,7 +155,9 @@ def bench_processes(settings: dict) -> dict:
             calls["llvmpipe"] = lambda out: _run([sys.executable, str(SCRIPTS / "_raster_peer.py"), "--width",
                                                   str(width), "--height", str(height), "-o", str(out)])
         times = interleaved(_fresh(root, calls), settings["repeats"])
-        result["outputs"] = _written(root / "run-0")
+        result["outputs"] = _written(root / "run-0")  # the warm-up rounds: phonglab's, then the peer's
+        if "llvmpipe" in calls:
+            result["peer_outputs"] = _written(root / "run-1")
     if "llvmpipe" in times:
         result.update(_ratio(times, "phonglab", "llvmpipe"))
     result["times"] = {name: _timings(samples) for name, samples in times.items()}

@@ -15,9 +15,9 @@ n × n grid), so it is the same picture: RGB premultiplied by coverage (cleared 
   point, which is well conditioned), discards a miss and writes the hit's depth, so positions and normals
   are those of the analytic sphere, not of facets.
 
-Run as a script it is the peer *process*: read the scene, load the mesh, compile the shaders, render, and
-write the EXR and PNG with phonglab's own writers (`phonglab.output.write_outputs`, so both programs write the
-same files)::
+Run as a script it is the peer *process*: read the scene (phonglab's loader), load the mesh, compile the
+shaders, render, and write the EXR (R, G, B, A) and the 8-bit sRGB PNG with phonglab's file writers
+(`write_files`; numba is never imported)::
 
     python scripts/_raster_peer.py [SCENE] [--width W] [--height H] -o OUTDIR
 """
@@ -370,6 +370,26 @@ def agreement(peer_rgb: np.ndarray, rgb: np.ndarray) -> dict:
             "fraction_above_1e-4": float(np.mean(delta > 1e-4)), "peak": float(np.abs(rgb).max())}
 
 
+def write_files(scene, rgb: np.ndarray, alpha: np.ndarray, outdir: Path) -> tuple[Path, Path]:
+    """Write the peer's EXR and PNG into ``outdir``, named after ``output.name``.
+
+    The EXR holds R, G, B, A as float32 with the scene's compression; the PNG is 8-bit sRGB, the GL look (over
+    the background, exposure, clip, encode). phonglab's file writers, which import no numba.
+    """
+    from phonglab.display.encodings import srgb_encode
+    from phonglab.io.exr import write_exr
+    from phonglab.io.png import write_png
+
+    output = scene.output
+    outdir.mkdir(parents=True, exist_ok=True)
+    exr = write_exr(outdir / f"{output.name}.exr", rgb, compression=output.exr_compression,
+                    layers={"A": (alpha, None)})
+    shown = (rgb + (1.0 - alpha[..., None]) * np.asarray(scene.render.background, np.float32)) * 2.0 ** output.exposure
+    png = write_png(outdir / f"{output.name}.png",
+                    np.round(srgb_encode(np.clip(shown, 0.0, 1.0)) * 255.0).astype(np.uint8))
+    return exr, png
+
+
 def main(argv: list[str] | None = None) -> int:
     """The peer process: scene file → EXR + PNG, like ``phonglab render``."""
     parser = argparse.ArgumentParser(description="the default scene (or SCENE) drawn by llvmpipe")
@@ -379,8 +399,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--output", type=Path, required=True)
     args = parser.parse_args(argv)
     start = time.perf_counter()
-    from phonglab.output import write_outputs
-    from phonglab.render import RenderResult
     from phonglab.scene.load import DEFAULT_SCENE, load_scene
 
     overrides = {("render", key): value for key, value in (("width", args.width), ("height", args.height))
@@ -389,8 +407,7 @@ def main(argv: list[str] | None = None) -> int:
     peer = RasterPeer(scene)
     rgb, alpha = peer.frame()
     peer.close()
-    result = RenderResult(rgb, alpha, np.asarray(scene.render.background, np.float32))
-    paths = write_outputs(scene, result, args.output)
+    paths = write_files(scene, rgb, alpha, args.output)
     print(f"raster peer: wrote {paths[0]} and {paths[1]} ({time.perf_counter() - start:.2f} s after start-up)",
           file=sys.stderr)
     return 0

@@ -165,6 +165,7 @@ def test_processes_start_up_and_sweep_sections(bench):
     assert {name.rsplit(".", 1)[-1] for name in processes["outputs"]} == {"exr", "png"}
     if _mesa_ran(processes):
         assert _timed(processes["times"]["llvmpipe"]) and _positive(processes["ratio"])
+        assert processes["peer_outputs"] == processes["outputs"]  # the same two files, default.exr and .png
     start_up = results["start_up"]
     assert _timed(start_up["times"]["version"]) and _timed(start_up["times"]["small_render"])
     sweep = results["sweep"]
