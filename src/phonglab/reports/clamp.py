@@ -451,13 +451,8 @@ def format_report_md(report: Mapping[str, object]) -> str:
     lines = ["# What clamping to [0, 1] does", "", "| figure | value |", "| --- | --- |"]
     lines += [f"| {name} | {value} |" for name, value in figure_rows(report)]
     lines += ["", "## Settings", "", "| setting | value |", "| --- | --- |"]
-    lines += [f"| {key} | {_md_escaped(value)} |" for key, value in setting_rows(report)]
+    lines += [f"| {key} | {cell} |" for key, cell in ((k, v.replace("|", "\\|")) for k, v in setting_rows(report))]
     return "\n".join([*lines, "", *report_notes(report)]) + "\n"
-
-
-def _md_escaped(text: str) -> str:
-    """``text`` with its pipes escaped for a Markdown table cell."""
-    return text.replace("|", "\\|")
 
 
 def _setting_text(value: object) -> str:
