@@ -40,7 +40,10 @@ def _size(section: dict | None) -> str:
 def speed_targets(results: dict) -> list[dict]:
     """Issue 12's rows, in its order; ``pass`` None where a section was not run or its feature is missing."""
     frame, processes = results.get("frame"), results.get("processes")
-    rows = [_ratio_row("frame", frame, 0.6, _size(frame)), _ratio_row("process", processes, 0.6, _size(processes))]
+    agrees = (f"; the pictures differ by {frame['agreement']['p99_9_abs']:.1e} at the 99.9th percentile"
+              if frame and "agreement" in frame else "")
+    rows = [_ratio_row("frame", frame, 0.6, _size(frame) + agrees),
+            _ratio_row("process", processes, 0.6, _size(processes))]
     start_up = results.get("start_up")
     if start_up and "first_render_s" in start_up:
         first = start_up["first_render_s"]
