@@ -25,11 +25,12 @@ import numpy as np
 from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
-from .geometry.camera import generate_rays
+from .geometry.rays import band_rays
 from .geometry.trace import GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
 from .shading import AOV_NAMES, ShadingWeights, shade
+from .shading.supersample import sample_mean
 from .spectra import spectral_weights
 
 __all__ = ["AOV_LAYERS", "RenderResult", "TracedScene", "available_memory", "check_memory", "memory_needed", "render",
@@ -46,8 +47,6 @@ the clip fraction (``clipped.Y``)."""
 _TILE_ROWS = 32
 
 
-_BYTES_PER_SAMPLE = 64
-"""Bytes per sample of the whole picture: its ray origins and directions (float64) and their temporaries."""
 _BYTES_PER_TRACED_SAMPLE = 30
 """Bytes per sample of a `TracedScene`: its hit mask, and a hit's float32 position and normal, object id, side."""
 _BYTES_PER_PIXEL = 120
@@ -55,7 +54,7 @@ _BYTES_PER_PIXEL = 120
 _BYTES_PER_AOV_PIXEL = 160
 """Bytes per pixel of the AOV layers and their file buffers."""
 _BYTES_PER_TILE_SAMPLE = 200
-"""Bytes per sample of one band of rows in flight: its G-buffer and shading arrays."""
+"""Bytes per sample of one band of rows in flight: its rays, G-buffer and shading arrays."""
 
 
 def memory_needed(width: int, height: int, samples: int, *, aovs: bool = False, keep_samples: bool = False) -> int:
@@ -71,7 +70,7 @@ def memory_needed(width: int, height: int, samples: int, *, aovs: bool = False, 
         As `render`'s.
     """
     pixels, per_pixel = width * height, samples * samples
-    per_sample = _BYTES_PER_SAMPLE + _BYTES_PER_TRACED_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) f32
+    per_sample = _BYTES_PER_TRACED_SAMPLE + (12 if keep_samples else 0)  # kept: (H, W, S, 3) float32
     return (pixels * per_pixel * per_sample + pixels * (_BYTES_PER_PIXEL + (_BYTES_PER_AOV_PIXEL if aovs else 0))
             + min(height, _TILE_ROWS) * width * per_pixel * _BYTES_PER_TILE_SAMPLE)
 
@@ -124,6 +123,8 @@ class RenderResult:
     samples
         With ``keep_samples=True``: (H, W, S, 3) float32 unclamped per-sample radiance, background samples
         taking ``render.background`` (for the supersampling comparison).
+    scene
+        The scene rendered (its output settings make the notebook picture, `_repr_png_`).
     """
 
     rgb: np.ndarray
@@ -131,10 +132,17 @@ class RenderResult:
     background: np.ndarray
     aovs: dict[str, np.ndarray] = field(default_factory=dict)
     samples: np.ndarray | None = None
+    scene: Scene | None = field(default=None, repr=False, compare=False)
 
     def over_background(self) -> np.ndarray:
         """(H, W, 3) float32: the picture as displayed, ``rgb`` composited over ``background``."""
         return over(self.rgb, self.alpha, self.background)
+
+    def _repr_png_(self) -> bytes:
+        """The render's PNG (`phonglab.output.png_bytes`: the scene's display path), for notebooks."""
+        from .output import png_bytes
+
+        return png_bytes(self)
 
 
 @dataclass(frozen=True)
@@ -241,7 +249,6 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
     check_memory(scene, aovs=aovs)
     settings = scene.render
     width, height, n = settings.width, settings.height, settings.samples
-    origins, directions = generate_rays(scene.camera, width, height, n)
     tracer = Tracer(scene.objects)
     alpha = np.empty((height, width), np.float32)
     geometry = _empty_geometry(height, width) if aovs else {}
@@ -250,13 +257,15 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
     bands = []
     for top in range(0, height, _TILE_ROWS):
         rows = slice(top, min(top + _TILE_ROWS, height))
-        gbuffer = tracer.trace(origins[rows], directions[rows])
-        hit = gbuffer.mask
-        bands.append(_Band(rows, hit, gbuffer.P[hit].astype(np.float32), gbuffer.N[hit].astype(np.float32),
-                           gbuffer.object_id[hit], gbuffer.front_facing[hit]))
+        rays = band_rays(scene.camera, width, height, n, top, rows.stop - top)
+        hits = tracer.trace_hits(*rays)
+        hit = hits.mask.reshape(rows.stop - top, width, n * n)
+        bands.append(_Band(rows, hit, hits.P, hits.N, hits.object_id, hits.front_facing))
         alpha[rows] = hit.mean(axis=2)
-        if aovs:
-            _fill_geometry(geometry, rows, gbuffer, eye, view_axis)
+        if aovs:  # the geometry layers average float64 hits: traced again, as a GBuffer
+            band_shape = hit.shape + (3,)
+            _fill_geometry(geometry, rows, tracer.trace(rays[0].reshape(band_shape), rays[1].reshape(band_shape)),
+                           eye, view_axis)
         if progress is not None:
             progress(rows.stop, height)
     return TracedScene((height, width, n), len(scene.objects), alpha, geometry, tuple(bands))
@@ -331,12 +340,9 @@ def shade_scene(
     kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
     for band in traced.bands:
         radiance, terms = _shade_band(scene, pairs, band, aovs or keep_samples)
-        samples = np.zeros(band.mask.shape + (3,), np.float32)
-        if radiance is not None:
-            samples[band.mask] = radiance
-        rgb[band.rows] = samples.mean(axis=2)
+        sample_mean(band.mask, radiance, rgb[band.rows])
         if terms is not None:
-            unclamped = np.empty_like(samples)
+            unclamped = np.empty(band.mask.shape + (3,), np.float32)
             unclamped[...] = background
             unclamped[band.mask] = sum(terms.values())
             if kept is not None:
@@ -346,7 +352,7 @@ def shade_scene(
         if progress is not None:
             progress(band.rows.stop, height)
     shown_background = np.clip(background, 0.0, 1.0) if settings.model.clamp == "final" else background
-    return RenderResult(rgb, traced.alpha, shown_background, layers, kept)
+    return RenderResult(rgb, traced.alpha, shown_background, layers, kept, scene)
 
 
 def render(

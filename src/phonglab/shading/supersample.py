@@ -1,0 +1,52 @@
+"""The supersample reduction in compiled code: a pixel's samples averaged straight from shade()'s hit list.
+
+`sample_mean` gives what ``samples.mean(axis=2)`` gives for an (R, W, S, 3) float32 array of the samples
+(0 where a sample hit nothing, the hits' radiance in C order elsewhere), the same float32 sums in the same
+order, without that array or the scatter into it.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["sample_mean"]
+
+
+@numba.njit(parallel=True, cache=True)
+def _sample_mean(mask, radiance, starts, out):
+    """Write ``out[r, x]``, the mean of row ``r``'s samples at column ``x``; row r's hits start at starts[r]."""
+    rows, width, count = mask.shape
+    for r in numba.prange(rows):
+        j = starts[r]
+        for x in range(width):
+            red = green = blue = np.float32(0.0)
+            for s in range(count):
+                if mask[r, x, s]:
+                    red += radiance[j, 0]
+                    green += radiance[j, 1]
+                    blue += radiance[j, 2]
+                    j += 1
+            out[r, x, 0] = red / np.float32(count)
+            out[r, x, 1] = green / np.float32(count)
+            out[r, x, 2] = blue / np.float32(count)
+
+
+def sample_mean(mask: np.ndarray, radiance: np.ndarray | None, out: np.ndarray) -> None:
+    """Average each pixel's samples into ``out``, samples that hit nothing counting as 0.
+
+    Parameters
+    ----------
+    mask
+        (R, W, S) bool: which of a pixel's S samples hit an object.
+    radiance
+        (k, 3) float32 radiance of the k hit samples, in ``mask``'s C order (None: nothing is hit).
+    out
+        (R, W, 3) float32, written: the premultiplied mean.
+    """
+    if radiance is None:
+        out[...] = 0.0
+        return
+    per_row = np.count_nonzero(mask.reshape(len(mask), -1), axis=1)
+    starts = np.concatenate(([0], np.cumsum(per_row)[:-1])).astype(np.int64)
+    _sample_mean(mask, np.ascontiguousarray(radiance, dtype=np.float32), starts, out)
