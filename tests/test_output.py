@@ -2,6 +2,7 @@
 them, and the PNG made from the picture composited over the background."""
 
 import json
+import os
 
 import numpy as np
 import OpenImageIO as oiio
@@ -149,3 +150,21 @@ class TestCameraAttributes:
         rows, columns = np.nonzero(hit)
         assert np.corrcoef(camera[:, 0], columns)[0, 1] > 0.9  # +x to the right
         assert np.corrcoef(camera[:, 1], rows)[0, 1] < -0.9  # +y up (rows grow downwards)
+
+
+class TestExrThreads:
+    def test_exr_compressed_on_every_cpu_has_the_bytes_of_one_thread(self, tmp_path):
+        import OpenEXR
+
+        the_scene, before = scene(), OpenEXR.global_thread_count()
+        result = render(the_scene, aovs=True)
+        try:
+            OpenEXR.set_global_thread_count(1)  # a count already set is left alone
+            one = write_outputs(the_scene, result, tmp_path / "one")[0].read_bytes()
+            assert OpenEXR.global_thread_count() == 1
+            OpenEXR.set_global_thread_count(0)
+            every = write_outputs(the_scene, result, tmp_path / "every")[0].read_bytes()
+            assert OpenEXR.global_thread_count() == len(os.sched_getaffinity(0))
+        finally:
+            OpenEXR.set_global_thread_count(before)
+        assert every == one
