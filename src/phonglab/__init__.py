@@ -2,7 +2,8 @@
 
 Every public name loads on first use (PEP 562): the value objects (lights, materials, the light model:
 everything `phonglab.model` exports) with numpy, `shade` and the other shading names with the compiled kernel
-(numba). So ``import phonglab`` (and ``phonglab --version``) imports neither numpy nor anything after it.
+(numba), the scene, camera and object types and `write_outputs` with their modules. So ``import phonglab``
+(and ``phonglab --version``) imports neither numpy nor anything after it.
 """
 
 from importlib import import_module
@@ -10,9 +11,13 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # what the names below resolve to, for type checkers
+    from .geometry import Box, OrthographicCamera, PerspectiveCamera, Plane, Sphere, Transform, load_mesh  # noqa: F401
     from .model.light_model import *  # noqa: F403  (from the modules: a type checker follows one level of * only)
     from .model.lights import *  # noqa: F403
     from .model.materials import *  # noqa: F403
+    from .output import write_outputs  # noqa: F401
+    from .render import RenderResult  # noqa: F401
+    from .scene import OutputSettings, RenderSettings, Scene, load_scene, scene_from_dict  # noqa: F401
     from .shading import AOV_NAMES, ShadingWeights, shade  # noqa: F401
 
 try:
@@ -20,8 +25,14 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-_LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading"}
-"""Public names not in `phonglab.model` → the subpackage each is loaded from on first access."""
+_LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading",
+         **dict.fromkeys(("Scene", "RenderSettings", "OutputSettings", "load_scene", "scene_from_dict"), "scene"),
+         **dict.fromkeys(("PerspectiveCamera", "OrthographicCamera", "Sphere", "Plane", "Box", "Transform",
+                          "load_mesh"), "geometry"),
+         "RenderResult": "render", "write_outputs": "output"}
+"""Public names not in `phonglab.model` → the subpackage each is loaded from on first access. (The renderer
+keeps its module's name, so ``from phonglab.render import render``: an attribute ``phonglab.render`` is the
+module once anything imports it.)"""
 
 
 def _public() -> list[str]:

@@ -66,9 +66,20 @@ def as_triple(value: object, name: str) -> tuple[float, float, float]:
     return (x, y, z)
 
 
+_UNIT_TOLERANCE = 2.0**-50
+"""How far from 1 a squared length may be for a vector to count as unit length already (4 ulp; a normalised
+vector's is within 3)."""
+
+
 def as_direction(value: object, name: str) -> tuple[float, float, float]:
-    """Return ``value`` as a unit-length triple; a zero-length vector raises `InputError`."""
+    """Return ``value`` as a unit-length triple; a zero-length vector raises `InputError`.
+
+    A vector of unit length to within rounding (squared length within `_UNIT_TOLERANCE` of 1) is returned as
+    it is, so a stored direction written out and read back is the same triple.
+    """
     triple = as_triple(value, name)
+    if abs(math.fsum(c * c for c in triple) - 1.0) <= _UNIT_TOLERANCE:
+        return triple
     largest = max(abs(c) for c in triple)
     if largest == 0.0:
         raise InputError("must be a non-zero direction", key=name, value=value)

@@ -26,6 +26,7 @@ from .obj import read_plain_obj
 __all__ = [
     "Box",
     "Mesh",
+    "MeshFile",
     "Plane",
     "SceneObject",
     "Sphere",
@@ -277,6 +278,23 @@ class Box:
         _validate_materials(self)
 
 
+@dataclass(frozen=True)
+class MeshFile:
+    """Where a `Mesh` came from: a scene's mesh entry, ``{type = "mesh", path = …, material = …}``.
+
+    Parameters
+    ----------
+    path : Path
+        The mesh file as opened.
+    material_id : int or None
+        The entry's material (of the faces before an OBJ's first ``usemtl``), ``None`` for none. The parts
+        `load_mesh_parts` reads from one file share one `MeshFile`.
+    """
+
+    path: Path
+    material_id: int | None
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """A triangle mesh in object space (compared by identity).
@@ -297,6 +315,9 @@ class Mesh:
         Material table indices for the outside and the inside (``-1``: none).
     transform : Transform
         ``world_from_object`` placement.
+    origin : MeshFile or None
+        The file entry it was read from (`load_mesh`, `load_mesh_parts`), for writing the scene back;
+        ``None`` for a mesh built from arrays.
 
     Stored arrays are float64 / int32 copies marked read-only.
     """
@@ -308,6 +329,7 @@ class Mesh:
     material_id: int = 0
     back_material_id: int = -1
     transform: Transform = field(default_factory=Transform)
+    origin: MeshFile | None = None
 
     def __post_init__(self) -> None:
         vertices = np.array(self.vertices, dtype=np.float64)
@@ -519,7 +541,8 @@ def load_mesh(
     """
     vertices, faces, normals, _ = _read_mesh(Path(path), named=False)
     return Mesh(vertices, faces, normals, smooth=smooth, material_id=material_id,
-                back_material_id=back_material_id, transform=Transform() if transform is None else transform)
+                back_material_id=back_material_id, transform=Transform() if transform is None else transform,
+                origin=MeshFile(Path(path), material_id))
 
 
 def load_mesh_parts(
@@ -565,12 +588,13 @@ def load_mesh_parts(
     vertices, faces, normals, groups = _read_mesh(path, named=True)
     ids = _group_ids(groups, materials, material_id, path)
     whole = Mesh(vertices, faces, normals)
+    origin = MeshFile(path, material_id)
     parts = []
     for part_id in np.unique(ids).tolist():
         used, corners = np.unique(whole.faces[ids == part_id], return_inverse=True)
         parts.append(Mesh(whole.vertices[used], corners.reshape(-1, 3), whole.vertex_normals[used], smooth=smooth,
                           material_id=part_id, back_material_id=back_material_id,
-                          transform=Transform() if transform is None else transform))
+                          transform=Transform() if transform is None else transform, origin=origin))
     return tuple(parts)
 
 

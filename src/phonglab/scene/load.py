@@ -449,6 +449,11 @@ def _canonical(value: object) -> object:
     return value
 
 
+def dict_digest(data: Mapping[str, Any]) -> str:
+    """The sha256 a scene given as a dict records: hex digest of its canonical (key-sorted) form."""
+    return hashlib.sha256(repr(_canonical(data)).encode()).hexdigest()
+
+
 def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: Path | None = None,
                     sha256: str | None = None, source: Path | None = None) -> Scene:
     """Validate a scene given as a dict (the TOML document's structure).
@@ -488,12 +493,12 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
     materials, spectral_materials = tuple(table.materials), tuple(table.spectral)
     output = _output(data.get("output"), context)
     if sha256 is None:
-        sha256 = hashlib.sha256(repr(_canonical(data)).encode()).hexdigest()
+        sha256 = dict_digest(data)
     spectral = None
     if render.mode == "spectral":
         ambient = global_ambient if global_ambient is not None else render.model.global_ambient
         spectral = SpectralScene(context.colorimetry, spectral_materials, spectral_lights, ambient)
-    return Scene(render, camera, materials, lights, objects, output, source, sha256, spectral)
+    return Scene(camera, materials, lights, objects, render, output, source, sha256, spectral)
 
 
 def load_scene(path: str | Path, overrides: Mapping[tuple[str | int, ...], object] | None = None) -> Scene:

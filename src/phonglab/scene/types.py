@@ -6,10 +6,12 @@ there for the loader and for the JSON Schema.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
 from ..model.light_model import LightModel
 from ..model.materials import Material
@@ -25,7 +27,7 @@ class RenderSettings:
     Parameters
     ----------
     colour_space
-        Canonical name of the working colour space (the loader's default is `Colorimetry`'s).
+        Canonical name of the working colour space (the loader's default is `Colorimetry`'s, sRGB).
     width, height
         Picture size in pixels.
     samples
@@ -40,7 +42,7 @@ class RenderSettings:
         ``"rgb"``, or ``"spectral"``: colours are sampled spectra (`Scene.spectral`).
     """
 
-    colour_space: str
+    colour_space: str = "sRGB"
     width: int = 640
     height: int = 360
     samples: int = 2
@@ -118,35 +120,79 @@ class OutputSettings:
 
 @dataclass(frozen=True)
 class Scene:
-    """A validated scene.
+    """A validated scene: what a scene file becomes, or a scene built in code from the same value objects.
 
     Materials and lights are in RGB; where the file gives spectra they are the spectra's working-space
     colours (the naive RGB render), and in spectral mode ``spectral`` holds the spectra themselves.
 
     Parameters
     ----------
-    render, camera, output
-        The ``[render]``, ``[camera]`` and ``[output]`` tables.
+    camera
+        The ``[camera]`` table: a `PerspectiveCamera` or an `OrthographicCamera`.
     materials
-        ((name, `Material`), …) in file order; objects refer to them by index.
+        ((name, `Material`), …) in file order (a ``{name: Material}`` dict is taken too); objects refer to
+        them by index.
     lights
         The light objects in file order.
     objects
         The shapes, carrying indices into ``materials``.
+    render, output
+        The ``[render]`` and ``[output]`` tables (default: their defaults).
     source
-        The scene file, or ``None`` for a dict.
+        The scene file, or ``None`` for a dict or a scene built in code.
     sha256
-        Hex digest of the file (of the canonical dict for a dict).
+        Hex digest of the file, of the canonical dict for a dict; for a scene built in code, that of its
+        `to_dict` (as `phonglab.scene.scene_from_dict` of it records).
     spectral
         The spectral side in spectral mode, else ``None``.
+
+    Raises
+    ------
+    InputError
+        For an object whose material index is not one of ``materials`` (keyed ``objects[i].material_id``),
+        or a spectral render without its spectral side.
     """
 
-    render: RenderSettings
     camera: PerspectiveCamera | OrthographicCamera
-    materials: tuple[tuple[str, Material], ...]
-    lights: tuple[Any, ...]
-    objects: tuple[Any, ...]
-    output: OutputSettings
-    source: Path | None
-    sha256: str
+    materials: tuple[tuple[str, Material], ...] = ()
+    lights: tuple[Any, ...] = ()
+    objects: tuple[Any, ...] = ()
+    render: RenderSettings = RenderSettings()
+    output: OutputSettings = OutputSettings()
+    source: Path | None = None
+    sha256: str = ""
     spectral: SpectralScene | None = None
+
+    def __post_init__(self) -> None:
+        materials = self.materials.items() if isinstance(self.materials, Mapping) else self.materials
+        object.__setattr__(self, "materials", tuple((str(name), material) for name, material in materials))
+        object.__setattr__(self, "lights", tuple(self.lights))
+        object.__setattr__(self, "objects", tuple(self.objects))
+        for index, shape in enumerate(self.objects):
+            for key, least in (("material_id", 0), ("back_material_id", -1)):
+                if not least <= getattr(shape, key) < len(self.materials):
+                    raise InputError(f"must index the scene's {len(self.materials)} materials",
+                                     key=f"objects[{index}].{key}", value=getattr(shape, key))
+        if self.render.mode == "spectral" and self.spectral is None:
+            raise InputError("a spectral render needs the scene's spectral side (Scene.spectral)", key="render.mode",
+                             value=self.render.mode)
+        if not self.sha256:
+            from .dump import scene_digest
+
+            object.__setattr__(self, "sha256", scene_digest(self))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scene as a document of nested dicts and lists that the loader reads back to an equal scene.
+
+        Every value is written out (presets resolved, spectra as their samples on the grid); see
+        `phonglab.scene.dump.scene_to_dict`.
+        """
+        from .dump import scene_to_dict
+
+        return scene_to_dict(self)
+
+    def to_toml(self) -> str:
+        """The scene as TOML text that `phonglab.scene.load_scene` reads back to an equal scene."""
+        from .dump import scene_to_toml
+
+        return scene_to_toml(self)
