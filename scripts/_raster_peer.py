@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -376,11 +377,14 @@ def write_files(scene, rgb: np.ndarray, alpha: np.ndarray, outdir: Path) -> tupl
     The EXR holds R, G, B, A as float32 with the scene's compression; the PNG is 8-bit sRGB, the GL look (over
     the background, exposure, clip, encode). phonglab's file writers, which import no numba.
     """
+    import OpenEXR
+
     from phonglab.display.encodings import srgb_encode
     from phonglab.io.exr import write_exr
     from phonglab.io.png import write_png
 
-    output = scene.output
+    OpenEXR.set_global_thread_count(len(os.sched_getaffinity(0)))  # ZIP blocks compressed in parallel, as
+    output = scene.output                                          # phonglab's write_outputs does
     outdir.mkdir(parents=True, exist_ok=True)
     exr = write_exr(outdir / f"{output.name}.exr", rgb, compression=output.exr_compression,
                     layers={"A": (alpha, None)})
