@@ -383,8 +383,8 @@ def write_files(scene, rgb: np.ndarray, alpha: np.ndarray, outdir: Path) -> tupl
     from phonglab.io.exr import write_exr
     from phonglab.io.png import write_png
 
-    OpenEXR.set_global_thread_count(len(os.sched_getaffinity(0)))  # ZIP blocks compressed in parallel, as
-    output = scene.output                                          # phonglab's write_outputs does
+    OpenEXR.set_global_thread_count(len(os.sched_getaffinity(0)))  # blocks compressed in parallel, as phonglab does
+    output = scene.output
     outdir.mkdir(parents=True, exist_ok=True)
     exr = write_exr(outdir / f"{output.name}.exr", rgb, compression=output.exr_compression,
                     layers={"A": (alpha, None)})
