@@ -201,3 +201,51 @@ class TestMemoryEstimate:
         error = caught.value
         assert error.key == "render" and error.value == {"width": 100000, "height": 100000, "samples": 2}
         assert "render.width, render.height or render.samples" in error.reason and "GiB" in error.reason
+
+
+class TestTraceOnceShadeMany:
+    """trace_scene + shade_scene: one trace shaded with other materials, lights and models is each one's render."""
+
+    @staticmethod
+    def variant(**changes):
+        import tomllib
+
+        from phonglab.scene import DEFAULT_SCENE
+
+        doc = tomllib.loads(DEFAULT_SCENE.read_text(encoding="utf-8"))
+        doc["render"].update(width=48, height=30, **changes.pop("render", {}))
+        for key, value in changes.items():
+            doc[key] = value(doc[key])
+        return scene_from_dict(doc, folder=DEFAULT_SCENE.parent)
+
+    def test_shading_one_trace_gives_each_scene_its_own_render(self):
+        from phonglab.render import shade_scene, trace_scene
+
+        base = self.variant()
+        traced = trace_scene(base, aovs=True)
+        variants = [
+            base,
+            self.variant(materials=lambda m: {**m, "teapot": {**m["teapot"], "shininess": 4.0}}),
+            self.variant(lights=lambda lights: lights[1:], render={"model": "opengl", "background": [0.5, 0, 0]}),
+            self.variant(objects=lambda objects: [{**o, "material": "gold"} for o in objects]),
+        ]
+        pictures = set()
+        for scene in variants:
+            shaded, alone = shade_scene(scene, traced, aovs=True), render(scene, aovs=True)
+            assert shaded.rgb.tobytes() == alone.rgb.tobytes() and shaded.alpha.tobytes() == alone.alpha.tobytes()
+            assert list(shaded.aovs) == list(alone.aovs)
+            assert all(shaded.aovs[k].tobytes() == alone.aovs[k].tobytes() for k in alone.aovs)
+            assert (shaded.background == alone.background).all()
+            pictures.add(shaded.rgb.tobytes())
+        assert len(pictures) == len(variants)  # each variant shades differently
+
+    def test_a_trace_of_another_size_or_without_geometry_layers_is_refused(self):
+        from phonglab.render import shade_scene, trace_scene
+
+        traced = trace_scene(self.variant())
+        with pytest.raises(ValueError, match="not this scene's"):
+            shade_scene(self.variant(render={"samples": 1}), traced)
+        with pytest.raises(ValueError, match="not this scene's"):
+            shade_scene(self.variant(objects=lambda objects: objects[:-1]), traced)
+        with pytest.raises(ValueError, match="aovs=True"):
+            shade_scene(self.variant(), traced, aovs=True)

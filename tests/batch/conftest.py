@@ -1,4 +1,4 @@
-"""The batch tests' shared reference: the sweep rendered once, uninterrupted, in this process."""
+"""The batch tests' shared reference: the sweep rendered once, uninterrupted, in this process, without reuse."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def reference(tmp_path_factory) -> dict[str, bytes]:
     subprocess.run([sys.executable, "-m", "phonglab", "batch", str(write_toml(warm / "jobs.toml", one_job)),
                     "-o", str(warm / "out"), "--workers", "0", "-q"], check=True, timeout=120)
     outdir = tmp_path_factory.mktemp("reference")
-    assert run(SWEEP, outdir, workers=0).exit_code == 0
+    assert run(SWEEP, outdir, workers=0, reuse=False).exit_code == 0  # one trace per render: no G-buffer shared
     files = outputs(outdir)
     assert sorted(files) == sorted(f"{n}.{k}" for n in NAMES for k in ("exr", "png"))
     return files

@@ -21,12 +21,13 @@ from phonglab.errors import InputError
 
 def test_one_and_two_workers_give_identical_bytes(reference, tmp_path):
     for workers in (1, 2):
-        outdir = tmp_path / f"w{workers}"
-        result = run(SWEEP, outdir, workers=workers, recycle_after=3)
-        assert result.exit_code == 0 and set(result.actions.values()) == {"run"}
-        assert outputs(outdir) == reference
-        assert_consistent(outdir, NAMES)
-    pids = {r["worker"]["pid"] for r in job_records(tmp_path / "w1")}
+        for reuse in (True, False):
+            outdir = tmp_path / f"w{workers}-{reuse}"
+            result = run(SWEEP, outdir, workers=workers, recycle_after=3, reuse=reuse)
+            assert result.exit_code == 0 and set(result.actions.values()) == {"run"}
+            assert outputs(outdir) == reference
+            assert_consistent(outdir, NAMES)
+    pids = {r["worker"]["pid"] for r in job_records(tmp_path / "w1-False")}
     assert len(pids) == 2 and os.getpid() not in pids  # 8 jobs, 4 renders, a fresh process after every 3
 
 
@@ -109,7 +110,8 @@ def test_sigkilled_batch_leaves_no_forkserver_tracker_or_worker_running(tmp_path
     jobs.write_text('scenes = ["default"]\nname = "k-{index}"\n[set]\nrender.width = 64\nrender.height = 48\n'
                     "[grid]\nmaterials.teapot.shininess = [1, 2, 3, 4, 5, 6, 7, 8]\n")
     batch = subprocess.Popen([sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(tmp_path / "out"),
-                              "-j", "2", "-q"], start_new_session=True, stderr=subprocess.DEVNULL)
+                              "-j", "2", "-q", "--no-reuse"],  # 8 renders, not 1 trace: two workers
+                             start_new_session=True, stderr=subprocess.DEVNULL)
     try:
         for _ in range(1200):  # the batch, its forkserver, resource tracker and two workers
             if len(_session(batch.pid)) >= 5:

@@ -110,17 +110,17 @@ DISPLAY_SWEEP = {
 
 
 def _count_renders(monkeypatch) -> list[int]:
-    """Count the calls of phonglab.render.render (the batch imports it when a job runs)."""
+    """Count the renders: calls of phonglab.render.shade_scene (the batch imports it when a job runs)."""
     import phonglab.render
 
     calls: list[int] = []
-    real = phonglab.render.render
+    real = phonglab.render.shade_scene
 
     def counting(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(phonglab.render, "render", counting)
+    monkeypatch.setattr(phonglab.render, "shade_scene", counting)
     return calls
 
 
@@ -139,7 +139,7 @@ def test_jobs_differing_only_in_output_settings_render_once(tmp_path, monkeypatc
     records = job_records(outdir)
     first = jobs[0].name
     assert [r["reused_render"] for r in records] == [None, first, first, first]
-    assert "render" in records[0]["timings"] and not any("render" in r["timings"] for r in records[1:])
+    assert "shade" in records[0]["timings"] and not any("shade" in r["timings"] for r in records[1:])
     assert [r["renders"] for r in manifest(outdir) if r["record"] == "run"] == [1]
     # resume: everything is done, nothing renders again
     again = run(doc, outdir, workers=0)

@@ -154,6 +154,7 @@ def test_run_command_returns_the_exit_code_of_the_result(tmp_path):
     args = argparse.Namespace(jobs=jobs_file(tmp_path, dict(SWEEP, grid={"output.exposure": [0]},
                                                             name="{scene}-{index}")),
                               output=tmp_path / "out", workers=0, threads_per_worker=None, recycle_after=1,
-                              scheduler=None, dry_run=False, retry_failed=False, overwrite=False, quiet=True)
+                              scheduler=None, dry_run=False, retry_failed=False, overwrite=False, quiet=True,
+                              reuse=True)
     assert batch.run_command(args) == ExitCode.OK
     assert [r["name"] for r in job_records(tmp_path / "out")] == ["default-0"]

@@ -1,16 +1,18 @@
 """Where a batch's jobs render: this process, generations of local worker processes, or a Dask cluster.
 
-The unit of work is a *render group*: the jobs that differ only in how their files are written (their
-`phonglab.batch.jobs.Job.render_key` is the same: an exposure or display sweep, say). Workers (local
-processes, or Dask workers) render a group's scene once and return each job's encoded EXR and PNG, made
-from that one radiance, as bytes; the batch process alone writes the files (temporary name, then rename)
-and the manifest, so a local run and a cluster run produce the same files and the same manifest, and a
-cluster needs no shared file system. Dask
-workers need phonglab (the same version: provenance is part of the files) and, for scenes other than the
-built-in one, the scene's mesh files at the same paths.
+The unit of work is a *render group*: jobs that share one traced G-buffer (their
+`phonglab.batch.jobs.Job.trace_key` is the same: a sweep of materials, lights or exposure, say) or, without
+reuse, one render (their `phonglab.batch.jobs.Job.render_key` is). Workers (local processes, or Dask workers)
+trace a group's camera rays once (`phonglab.render.trace_scene`), shade that trace once per render key
+(`phonglab.render.shade_scene`) and return each job's encoded EXR and PNG as bytes; the batch process alone
+writes the files (temporary name, then rename) and the manifest, so a local run and a cluster run produce the
+same files and the same manifest, and a cluster needs no shared file system. Dask workers need phonglab (the
+same version: provenance is part of the files) and, for scenes other than the built-in one, the scene's mesh
+files at the same paths.
 
 Renders are deterministic and the files carry no time stamps, so the bytes do not depend on the number of
-workers, their threads or the order the jobs finish in, nor on whether a job's render was shared. Every
+workers, their threads or the order the jobs finish in, nor on whether a job's trace or render was shared
+(``render`` is ``shade_scene(trace_scene(...))``). Every
 executor yields ``(job, result)`` pairs as groups finish, where ``result`` is what `render_job` returns.
 """
 
@@ -44,7 +46,8 @@ DEFAULT_RECYCLE_AFTER = 100
 """Renders (render groups) a local worker process makes before it is replaced by a fresh one."""
 
 Group = tuple[Job, ...]
-"""A render group: jobs with one `Job.render_key`, in batch order; the first one's render serves them all."""
+"""A render group: jobs with one `Job.trace_key` (or one `Job.render_key`), in batch order; the first one's
+trace serves them all, the first of each render key's shading serves that key's jobs."""
 
 Outcomes = Iterator[tuple[Job, dict[str, Any]]]
 """What an executor yields: each job with its `render_job` result, as the jobs finish."""
@@ -76,40 +79,70 @@ def render_job(job: Job) -> dict[str, Any]:
 
 
 def render_group(group: Group) -> list[dict[str, Any]]:
-    """Render a group's scene once and return each job's encoded files (or the error), in group order.
+    """Trace a group's scene once, shade it once per render key; return each job's encoded files (or the error).
 
     Runs wherever the group runs (a local worker process, a Dask worker, or this process); it writes nothing
     outside a private temporary folder. Renders are serialised within a process (a Dask worker's threads
     would otherwise launch the parallel kernels concurrently). Each job's files are those it would get
-    rendered alone: its own scene (provenance, output settings) and the group's one radiance.
+    rendered alone: its own scene (provenance, output settings) and its render key's one radiance.
 
     Parameters
     ----------
     group
-        Jobs with one `Job.render_key`.
+        Jobs with one `Job.trace_key` (jobs with one `Job.render_key` have one trace key too).
 
     Returns
     -------
     list of dict
         Per job: ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
-        ``traceback`` (when failed; a failed render fails every job of the group), ``warnings``, ``timings``
-        (seconds: ``scene``, ``render`` for the job that rendered, ``encode``), ``reused_render`` (the name of
-        the job whose render it reused, for the others), ``worker`` (host and process id) and
+        ``traceback`` (when failed; a failed trace fails every job of the group, a failed shading every job of
+        its render key), ``warnings``, ``timings`` (seconds: ``scene``, ``trace`` for the job that traced,
+        ``shade`` for each job that shaded, ``encode``), ``reused_trace`` and ``reused_render`` (the names of the
+        jobs whose trace and whose render it reused, for the others), ``worker`` (host and process id) and
         ``phonglab_version``.
     """
     import socket
 
     worker = {"host": socket.gethostname(), "pid": os.getpid()}
-    shared: dict[str, Any] = {}
+    shared = _Shared(group)
     with _RENDER_LOCK:
-        return [_job_result(job, group[0], shared, worker) for job in group]
+        return [_job_result(job, shared, worker) for job in group]
 
 
-def _job_result(job: Job, first: Job, shared: dict[str, Any], worker: dict[str, Any]) -> dict[str, Any]:
-    """One job's result, rendering into ``shared`` (the group's render, or the error it raised) if not there."""
+class _Shared:
+    """A group's one trace and its renders (one per render key), or the errors they raised, made on demand."""
+
+    def __init__(self, group: Group) -> None:
+        self.first = group[0]
+        self.aovs = any(job.aovs for job in group)
+        self.firsts: dict[str, Job] = {}
+        for job in group:
+            self.firsts.setdefault(job.render_key, job)
+        self.made: dict[str, Any] = {}
+
+    def get(self, key: str, make: Callable[[], Any], timings: dict[str, float], timing: str) -> Any:
+        """``make()``'s value under ``key``, made (and timed as ``timing``) the first time; its error every time."""
+        if key not in self.made:
+            start = time.perf_counter()
+            try:
+                self.made[key] = make()
+            except Exception as error:
+                self.made[key] = error
+                raise
+            timings[timing] = time.perf_counter() - start
+        made = self.made[key]
+        if isinstance(made, Exception):
+            raise made
+        return made
+
+
+def _job_result(job: Job, shared: _Shared, worker: dict[str, Any]) -> dict[str, Any]:
+    """One job's result, tracing and shading into ``shared`` what it does not hold yet."""
     result: dict[str, Any] = {"worker": worker, "phonglab_version": __version__, "warnings": [], "timings": {}}
-    if job is not first:
-        result["reused_render"] = first.name
+    if job is not shared.first:
+        result["reused_trace"] = shared.first.name
+    if job is not shared.firsts[job.render_key]:
+        result["reused_render"] = shared.firsts[job.render_key].name
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -121,8 +154,8 @@ def _job_result(job: Job, first: Job, shared: dict[str, Any], worker: dict[str, 
     return result
 
 
-def _render_files(job: Job, shared: dict[str, Any], timings: dict[str, float]) -> dict[str, bytes]:
-    """Validate and encode ``job``, rendering first unless ``shared`` holds the group's render (or its error).
+def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> dict[str, bytes]:
+    """Validate and encode ``job``, tracing and shading first unless ``shared`` holds them (or their errors).
 
     Returns kind → file bytes and fills in ``timings`` (s).
     """
@@ -130,24 +163,16 @@ def _render_files(job: Job, shared: dict[str, Any], timings: dict[str, float]) -
     from pathlib import Path
 
     from ..output import write_outputs
-    from ..render import render
+    from ..render import shade_scene, trace_scene
     from ..scene import scene_from_dict
 
     start = time.perf_counter()
     scene = scene_from_dict(job.doc, label=f"job {job.index} ({job.name})", folder=job.scene_folder,
                             sha256=job.scene_sha256, source=Path(job.source_name))
     timings["scene"] = time.perf_counter() - start
-    if "error" in shared:
-        raise shared["error"]
-    if "render" not in shared:
-        start = time.perf_counter()
-        try:
-            shared["render"] = render(scene, aovs=job.aovs)
-        except Exception as error:
-            shared["error"] = error
-            raise
-        timings["render"] = time.perf_counter() - start
-    rendered = shared["render"]
+    traced = shared.get("trace", lambda: trace_scene(scene, aovs=shared.aovs), timings, "trace")
+    rendered = shared.get(job.render_key, lambda: shade_scene(scene, traced, aovs=job.aovs), timings,
+                          "shade")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="phonglab-batch-") as tmp:
         paths = dict(zip(OUTPUT_KINDS, write_outputs(scene, rendered, tmp), strict=True))

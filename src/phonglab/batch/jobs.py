@@ -72,6 +72,10 @@ _DEFAULT_TEMPLATE = "{scene}-{index}"
 _SPECIAL_FIELDS = ("scene", "index")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 _UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
+_SHADING_TABLES = ("output", "materials", "lights")
+_TRACED_RENDER_KEYS = ("width", "height", "samples")
+_OBJECT_MATERIAL_KEYS = ("material", "back_material")
+"""What `Job.trace_key` leaves out of a job's document (tables, object keys) and keeps of ``[render]``."""
 _MAX_NAME = 200
 """The longest job name, in characters."""
 MAX_JOBS = 100_000
@@ -133,6 +137,26 @@ class Job:
         """
         doc = {key: value for key, value in self.doc.items() if key != "output"}
         text = canonical_json({"doc": doc, "folder": self.folder, "aovs": self.aovs})
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
+    def trace_key(self) -> str:
+        """SHA-256 of what the job's primary hits depend on: camera, objects' geometry, picture size, folder.
+
+        That is its document without ``[output]``, ``[materials]``, ``[[lights]]``, the objects' ``material``
+        and ``back_material`` and ``[render]`` but for ``width``, ``height`` and ``samples``; and its folder.
+
+        Jobs with the same key differ only in shading and output (materials, lights, light model, background,
+        exposure, display, AOVs): a batch traces them once and shades the trace for each render key
+        (`phonglab.batch.run.render_groups`).
+        """
+        doc = {key: value for key, value in self.doc.items() if key not in _SHADING_TABLES}
+        if isinstance(doc.get("render"), dict):
+            doc["render"] = {key: doc["render"][key] for key in _TRACED_RENDER_KEYS if key in doc["render"]}
+        if isinstance(doc.get("objects"), list):
+            doc["objects"] = [{key: value for key, value in entry.items() if key not in _OBJECT_MATERIAL_KEYS}
+                              if isinstance(entry, dict) else entry for entry in doc["objects"]]
+        text = canonical_json({"doc": doc, "folder": self.folder})
         return hashlib.sha256(text.encode()).hexdigest()
 
     @property

@@ -1,8 +1,9 @@
 """The batch manifest, ``OUTDIR/manifest.jsonl``, and the check that a job's outputs are what it recorded.
 
 The manifest gets one JSON line per finished job (flushed and fsynced): the job's index, id, name, scene,
-overrides, sweep values, status, error, output files with their SHA-256, timings, worker and
-``reused_render`` (the job whose render made its files, for a job that shared one; else null). A job is *done*
+overrides, sweep values, status, error, output files with their SHA-256, timings, worker, ``reused_trace``
+(the job whose traced G-buffer it shaded, for a job that shared one; else null) and ``reused_render`` (the job
+whose render made its files, for a job that shared one; else null). A job is *done*
 when its latest record is ``ok`` and each output file exists, has the recorded SHA-256 and a readable EXR/PNG
 header; anything else (no record, a partial or foreign file, a changed file) is rendered again. A job's id
 hashes its final scene document, its options and the phonglab version, so editing the jobs or scene file makes

@@ -2,9 +2,11 @@
 
 A run renders the jobs that are neither done nor failed (see `phonglab.batch.manifest`); ``retry_failed``
 renders only the failed ones, ``overwrite`` all of them. Kill a run at any point and start it again: it
-resumes where it stopped. Jobs of one run that differ only in their ``[output]`` (an exposure or display
-sweep) are rendered once (`render_groups`); each job's files are still its own, byte for byte those it gets
-rendered alone, and its record names the job whose render it reused (``reused_render``).
+resumes where it stopped. Jobs of one run with the same camera, geometry and picture size (a sweep of
+materials, lights, light model, exposure or display) are traced once, and jobs that differ only in their
+``[output]`` are shaded once (`render_groups`); each job's files are still its own, byte for byte those it gets
+rendered alone, and its record names the jobs whose trace and render it reused (``reused_trace``,
+``reused_render``). ``reuse=False`` traces once per render instead (what batches did before).
 """
 
 from __future__ import annotations
@@ -92,11 +94,14 @@ def _plan(jobs: Sequence[Job], latest: Mapping[str, dict[str, Any]], outdir: Pat
     return actions
 
 
-def render_groups(jobs: Sequence[Job]) -> list[Group]:
-    """The jobs grouped by `Job.render_key`, each group in batch order, the groups in order of their first job."""
+def render_groups(jobs: Sequence[Job], reuse: bool = True) -> list[Group]:
+    """The jobs grouped by `Job.trace_key` (by `Job.render_key` without ``reuse``).
+
+    Each group is in batch order, the groups in order of their first job.
+    """
     groups: dict[str, list[Job]] = {}
     for job in jobs:
-        groups.setdefault(job.render_key, []).append(job)
+        groups.setdefault(job.trace_key if reuse else job.render_key, []).append(job)
     return [tuple(group) for group in groups.values()]
 
 
@@ -132,7 +137,8 @@ def _record(job: Job, result: dict[str, Any], outdir: Path, started: float) -> d
         "record": "job", "index": job.index, "id": job.id, "name": job.name, "scene": job.scene,
         "overrides": job.overrides, "sweep": job.sweep, "aovs": job.aovs, "status": result["status"],
         "error": result.get("error"), "warnings": result.get("warnings", []), "worker": result.get("worker"),
-        "phonglab_version": result.get("phonglab_version"), "reused_render": result.get("reused_render"),
+        "phonglab_version": result.get("phonglab_version"), "reused_trace": result.get("reused_trace"),
+        "reused_render": result.get("reused_render"),
         "outputs": None,
     }
     if result.get("traceback"):
@@ -168,6 +174,7 @@ def run(
     progress: ProgressCallback | None = None,
     base_folder: str | os.PathLike[str] | None = None,
     start_method: str | None = None,
+    reuse: bool = True,
 ) -> BatchResult:
     """Render a batch into ``outdir``, resuming where an earlier run stopped.
 
@@ -202,6 +209,9 @@ def run(
         For a dict ``jobs``: the folder scene paths are relative to (default: the current folder).
     start_method
         ``"forkserver"`` or ``"spawn"`` for the local workers (default: forkserver where available).
+    reuse
+        Trace jobs with the same camera, geometry and picture size once and shade that trace per job (False:
+        one trace per render, jobs differing only in ``[output]`` still sharing it). The files are the same.
 
     Returns
     -------
@@ -228,7 +238,7 @@ def run(
     to_run = [job for job in job_list if actions[job.name] == "run"]
     if dry_run or not to_run:
         return result
-    groups = render_groups(to_run)
+    groups = render_groups(to_run, reuse)
     _check_destinations(outdir, to_run)
     executor, outcomes = choose_executor(groups, workers, threads_per_worker, recycle_after, scheduler, client,
                                          start_method)  # connects to a cluster: fails before anything is written
@@ -236,8 +246,8 @@ def run(
     with manifest:
         manifest.append({"record": "run", "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                          "phonglab_version": __version__, "jobs": len(job_list), "to_run": len(to_run),
-                         "renders": len(groups), "executor": executor, "retry_failed": retry_failed,
-                         "overwrite": overwrite})
+                         "traces": len(groups), "renders": len({job.render_key for job in to_run}),
+                         "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
         started = time.time()
         for done, (job, outcome) in enumerate(outcomes, start=1):
             record = _record(job, outcome, outdir, started)

@@ -49,6 +49,9 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
                         help=f"replace a local worker after this many renders (default: {DEFAULT_RECYCLE_AFTER})")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="render on this Dask distributed scheduler's workers (they need phonglab)")
+    parser.add_argument("--no-reuse", dest="reuse", action="store_false",
+                        help="trace every render on its own (default: jobs with the same camera, geometry and "
+                        "size share one trace and are shaded per job; the files are the same)")
     parser.add_argument("-n", "--dry-run", action="store_true", help="list the jobs and what would be done")
     again = parser.add_mutually_exclusive_group()
     again.add_argument("--retry-failed", action="store_true", help="render only the jobs that failed before")
@@ -111,7 +114,8 @@ def run_command(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     result = run(args.jobs, args.output, workers=args.workers, threads_per_worker=args.threads_per_worker,
                  recycle_after=args.recycle_after, scheduler=args.scheduler, retry_failed=args.retry_failed,
-                 overwrite=args.overwrite, progress=_report_jobs(Progress(sys.stderr, quiet=args.quiet)))
+                 overwrite=args.overwrite, reuse=args.reuse,
+                 progress=_report_jobs(Progress(sys.stderr, quiet=args.quiet)))
     if not args.quiet:
         print(summary(result, time.perf_counter() - start), file=sys.stderr)
     return ExitCode.FAILURE if result.failed else ExitCode.OK
