@@ -5,16 +5,28 @@ pictures) into a fresh folder, so nothing is skipped; the time is the whole `run
 processes, rendering, writing the files and the manifest.
 
     python scripts/bench_batch.py [--jobs 24] [--size 160x90] [--repeats 3] [--workers 1 2]
+
+``--sweep`` instead times the 12-job ``data/jobs/shininess_exposure.toml`` as a user runs it (``phonglab batch
+… -j N``, a fresh process each time, imports included) with the trace shared against ``--no-reuse``, the two
+alternating, for ``-j 1`` and ``-j 2`` (`measure_sweep`, which ``scripts/bench.py`` calls too):
+
+    python scripts/bench_batch.py --sweep [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 from phonglab.batch import run
+
+SWEEP = Path(__file__).resolve().parents[1] / "data" / "jobs" / "shininess_exposure.toml"
+"""The 12-job sweep `measure_sweep` times: 4 shininess values × 3 exposures of the default scene at 480×270."""
 
 
 def _jobs(count: int, width: int, height: int) -> dict:
@@ -38,13 +50,83 @@ def _time_run(jobs: dict, workers: int) -> tuple[float, int]:
     return elapsed, len(result.jobs)
 
 
+def _time_sweep(outdir: Path, workers: int, reuse: bool) -> float:
+    """Wall seconds of one ``phonglab batch`` process rendering `SWEEP` into the empty ``outdir``."""
+    command = [sys.executable, "-m", "phonglab", "batch", str(SWEEP), "-o", str(outdir), "-j", str(workers), "-q"]
+    start = time.perf_counter()
+    subprocess.run(command + ([] if reuse else ["--no-reuse"]), check=True)
+    return time.perf_counter() - start
+
+
+def _time_in_process(outdir: Path, reuse: bool) -> tuple[float, float]:
+    """Wall and CPU seconds (all threads) of `run` rendering `SWEEP` in this process (``workers=0``)."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    run(SWEEP, outdir, workers=0, reuse=reuse)
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def measure_sweep(repeat: int = 5) -> dict:
+    """Time `SWEEP` with the trace shared and with ``--no-reuse``, ``repeat`` times each per worker count.
+
+    The two alternate within each repeat (so machine noise falls on both alike), after one untimed run of each
+    that fills numba's cache. Returns, per ``"j1"`` and ``"j2"`` (processes) and ``"j0"`` (`run` in this
+    process, warm, with CPU seconds too): both lists of wall seconds, their medians and ``speedup``
+    (no-reuse median / reuse median); ``identical_bytes``: whether the two wrote the same files.
+    """
+    result: dict = {"jobs": str(SWEEP.relative_to(SWEEP.parents[2])), "repeat": repeat, "runs": {},
+                    "what": "wall s of one `phonglab batch SWEEP -j N` process (imports, workers, 12 EXR + PNG)"}
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as folder:
+        root = Path(folder)
+        for reuse in (True, False):
+            _time_sweep(root / f"warm-{reuse}", 1, reuse)
+        shared, alone = ({p.name: p.read_bytes() for p in (root / f"warm-{r}").iterdir() if p.suffix != ".jsonl"}
+                         for r in (True, False))
+        result["identical_bytes"] = shared == alone and len(shared) == 24
+        in_process: dict[bool, list[tuple[float, float]]] = {True: [], False: []}
+        for i in range(repeat):
+            for reuse in (True, False):
+                in_process[reuse].append(_time_in_process(root / f"j0-{reuse}-{i}", reuse))
+        result["runs"]["j0"] = _row({r: [w for w, _ in in_process[r]] for r in in_process})
+        result["runs"]["j0"]["cpu"] = _row({r: [c for _, c in in_process[r]] for r in in_process})
+        for workers in (1, 2):
+            times: dict[bool, list[float]] = {True: [], False: []}
+            for i in range(repeat):
+                for reuse in (True, False):
+                    times[reuse].append(_time_sweep(root / f"j{workers}-{reuse}-{i}", workers, reuse))
+            result["runs"][f"j{workers}"] = _row(times)
+    return result
+
+
+def _row(times: dict[bool, list[float]]) -> dict:
+    reuse_s, no_reuse_s = statistics.median(times[True]), statistics.median(times[False])
+    return {"reuse_s": times[True], "no_reuse_s": times[False], "reuse_median_s": reuse_s,
+            "no_reuse_median_s": no_reuse_s, "speedup": no_reuse_s / reuse_s}
+
+
+def _print_sweep(result: dict) -> None:
+    print(f"{result['jobs']}: {result['what']}, median of {result['repeat']}; "
+          f"identical bytes: {result['identical_bytes']}")
+    for name, row in result["runs"].items():
+        runs = " ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(row["reuse_s"], row["no_reuse_s"], strict=True))
+        print(f"-{name[0]} {name[1:]}: reuse {row['reuse_median_s']:.2f} s, "
+              f"--no-reuse {row['no_reuse_median_s']:.2f} s → {row['speedup']:.2f}× faster  (reuse/no-reuse: {runs})")
+        if "cpu" in row:
+            cpu = row["cpu"]
+            print(f"     CPU: reuse {cpu['reuse_median_s']:.2f} s, --no-reuse {cpu['no_reuse_median_s']:.2f} s → "
+                  f"{cpu['speedup']:.2f}× less")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=24, help="jobs per batch (rounded up to a multiple of 3)")
     parser.add_argument("--size", default="160x90", help="picture size WIDTHxHEIGHT (default 160x90)")
     parser.add_argument("--repeats", type=int, default=3, help="runs per worker count (the median is shown)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to compare")
+    parser.add_argument("--sweep", action="store_true", help="time the 12-job sweep against --no-reuse instead")
     args = parser.parse_args()
+    if args.sweep:
+        _print_sweep(measure_sweep(args.repeats))
+        return
     width, height = (int(v) for v in args.size.lower().split("x"))
     jobs = _jobs(args.jobs, width, height)
     _time_run(jobs, 0)  # warm the compiled kernels' cache and the file system once
