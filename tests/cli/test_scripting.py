@@ -97,6 +97,16 @@ class TestSetOption:
         assert len(lines) == 1 and lines[0].startswith(f"phonglab: error: {message}")
         assert not out.exists()
 
+    @pytest.mark.parametrize(("options", "message"), [
+        (["--width", "0"], "--width: render.width: must be >= 1, got 0"),
+        (["--colour-space", "lin_nope"], "--colour-space: render.colour_space: unknown working space"),
+        (["--width", "0", "--set", "render.width=-1"], "--set: render.width: must be >= 1, got -1"),
+    ])
+    def test_a_named_option_is_named_too(self, tmp_path, capsys, options, message):
+        (tmp_path / "scene.toml").write_text(SCENE, encoding="utf-8")
+        assert main(["render", str(tmp_path / "scene.toml"), "-o", str(tmp_path / "out"), *options]) == 2
+        assert capsys.readouterr().err.startswith(f"phonglab: error: {message}")
+
     def test_display_takes_output_keys(self, tmp_path, capsys):
         out = render(tmp_path, SCENE)
         assert main(["display", str(out / "tiny.exr"), "-o", str(tmp_path / "a"), "--exposure", "2",

@@ -89,9 +89,9 @@ def _parser() -> argparse.ArgumentParser:
         "compare",
         help="what clamping to [0, 1] does to a render, or how wrong RGB multiplication is (--rgb-vs-spectral)",
         description="For an EXR or a scene (rendered first): write OUTDIR/report.json, report.md, contact.png "
-        "(clip | display | overshoot heatmap | clip mask) and clipped.exr; for a scene also the clamped-vs-"
-        "unclamped supersampling difference. With --rgb-vs-spectral (a spectral scene): rgb.exr, spectral.exr, "
-        "delta_e.png (with a colour bar) and delta_e.json.",
+        "(clip | display | overshoot heatmap | clip mask), clipped.exr and report.html; for a scene also the "
+        "clamped-vs-unclamped supersampling difference. With --rgb-vs-spectral (a spectral scene): rgb.exr, "
+        "spectral.exr, delta_e.png (with a colour bar) and delta_e.json.",
     )
     compare.add_argument("input", type=Path, help="a render (.exr), a scene file (.toml), or - for a scene on "
                          "standard input")
@@ -187,18 +187,31 @@ def _toml_value(text: str, key: str) -> object:
     return document["value"]
 
 
-def _from_settings(error: InputError, settings: dict[tuple[str | int, ...], object]) -> InputError:
-    """``error``, said to come from ``--set`` where it is keyed on the way to, at or below one of ``settings``."""
+def _from_settings(error: InputError, settings: dict[tuple[str | int, ...], object],
+                   options: dict[tuple[str, ...], str] | None = None) -> InputError:
+    """``error``, said to come from the option that set its key.
+
+    That is ``--set`` where it is keyed on the way to, at or below one of ``settings``, else the named option of
+    ``options`` (key path → option) at its key.
+    """
     key = error.key or ""
     for path in settings:
         dotted = format_key(path)
         if key and any(a == b or a.startswith((f"{b}.", f"{b}[")) for a, b in ((key, dotted), (dotted, key))):
             return type(error)(error.reason, key=key, value=error.value, source="--set")
-    return error
+    option = next((option for path, option in (options or {}).items() if format_key(path) == key), None)
+    return type(error)(error.reason, key=key, value=error.value, source=option) if option else error
 
 
 _STDIN = "<stdin>"
 """What a scene read from standard input (``-``) is called in errors and in the files' provenance."""
+
+
+_OPTION_KEYS = {("render", "width"): "--width", ("render", "height"): "--height",
+                ("render", "samples"): "--samples", ("render", "colour_space"): "--colour-space",
+                ("output", "name"): "--name", ("output", "dither_seed"): "--dither-seed"}
+"""The scene keys of the named options whose values the loader checks (the others argparse does): an error
+at the key names the option."""
 
 
 def _overrides(args: argparse.Namespace) -> dict[tuple[str, ...], object]:
@@ -237,7 +250,8 @@ def _load_scene(path: Path | None, args: argparse.Namespace, overrides: dict[tup
                                    overrides=changes)
         return load_scene(DEFAULT_SCENE if path is None else path, changes)
     except InputError as error:
-        raise _from_settings(error, settings) from None
+        raise _from_settings(error, settings, {path: option for path, option in _OPTION_KEYS.items()
+                                               if path in overrides}) from None
 
 
 def _render(args: argparse.Namespace) -> int:

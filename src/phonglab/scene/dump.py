@@ -12,7 +12,10 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections.abc import Sequence
 from typing import Any
+
+import numpy as np
 
 from ..errors import InputError
 from ..geometry.camera import PerspectiveCamera
@@ -60,8 +63,8 @@ def scene_digest(scene: Scene) -> str:
 
 def _document(scene: Scene, mesh: Any) -> dict[str, Any]:
     spectral = scene.spectral
-    materials = spectral.materials if spectral is not None else [material for _, material in scene.materials]
-    lights = spectral.lights if spectral is not None else scene.lights
+    materials: Sequence[Any] = spectral.materials if spectral is not None else [m for _, m in scene.materials]
+    lights: Sequence[Any] = spectral.lights if spectral is not None else scene.lights
     names = [name for name, _ in scene.materials]
     return {
         "render": _render(scene),
@@ -180,7 +183,7 @@ def _mesh_arrays(shape: Mesh, key: str) -> dict[str, Any]:
         return _mesh_file(shape, key)
     digest = hashlib.sha256()
     for array in (shape.vertices, shape.faces, shape.vertex_normals):
-        digest.update(array.tobytes())
+        digest.update(np.asarray(array).tobytes())
     return {"type": "mesh", "arrays_sha256": digest.hexdigest(), "smooth": shape.smooth}
 
 
