@@ -72,10 +72,8 @@ _DEFAULT_TEMPLATE = "{scene}-{index}"
 _SPECIAL_FIELDS = ("scene", "index")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 _UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
-_SHADING_TABLES = ("output", "materials", "lights")
-_TRACED_RENDER_KEYS = ("width", "height", "samples")
-_OBJECT_MATERIAL_KEYS = ("material", "back_material")
-"""What `Job.trace_key` leaves out of a job's document (tables, object keys) and keeps of ``[render]``."""
+_SHADING_TABLES, _OBJECT_MATERIAL_KEYS = ("output", "materials", "lights"), ("material", "back_material")
+_TRACED_RENDER_KEYS = ("width", "height", "samples")  # what Job.trace_key keeps of [render]
 _MAX_NAME = 200
 """The longest job name, in characters."""
 MAX_JOBS = 100_000
@@ -145,10 +143,7 @@ class Job:
 
         That is its document without ``[output]``, ``[materials]``, ``[[lights]]``, the objects' ``material``
         and ``back_material`` and ``[render]`` but for ``width``, ``height`` and ``samples``; and its folder.
-
-        Jobs with the same key differ only in shading and output (materials, lights, light model, background,
-        exposure, display, AOVs): a batch traces them once and shades the trace for each render key
-        (`phonglab.batch.run.render_groups`).
+        A batch traces jobs with one key once and shades that per render key (`phonglab.batch.run.render_groups`).
         """
         doc = {key: value for key, value in self.doc.items() if key not in _SHADING_TABLES}
         if isinstance(doc.get("render"), dict):
