@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from phonglab.errors import InputError
+from phonglab.geometry.meshes import load_mesh, load_mesh_parts
 from phonglab.geometry.mtl import MtlMaterial, obj_materials, read_mtl
-from phonglab.geometry.objects import load_mesh, load_mesh_parts
 
 GOLD = """# the GL gold material's numbers, which 8 bits cannot hold
 newmtl gold

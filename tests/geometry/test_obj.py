@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import trimesh
 
+from phonglab.geometry.meshes import load_mesh
 from phonglab.geometry.obj import read_plain_obj
-from phonglab.geometry.objects import load_mesh
 
 TEAPOT = Path(__file__).resolve().parents[2] / "src" / "phonglab" / "data" / "meshes" / "teapot.obj"
 

@@ -11,7 +11,8 @@ import trimesh
 
 from helpers.rays import ray, triangle_mesh
 from phonglab.geometry.camera import PerspectiveCamera, generate_rays
-from phonglab.geometry.objects import Box, Mesh, Plane, Sphere, Transform, load_mesh, plane_axes
+from phonglab.geometry.meshes import load_mesh
+from phonglab.geometry.objects import Box, Mesh, Plane, Sphere, Transform, plane_axes
 from phonglab.geometry.trace import Tracer, trace
 
 TEAPOT = Path(__file__).resolve().parents[2] / "src" / "phonglab" / "data" / "meshes" / "teapot.obj"

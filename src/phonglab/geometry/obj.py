@@ -5,7 +5,7 @@ in a few milliseconds, an OBJ made only of ``v x y z``, ``vn x y z`` and triangl
 lines (comments and blank lines aside) with one normal per vertex, every vertex used: the files
 ``scripts/make_teapot.py`` writes. It gives the arrays trimesh gives for such a file (``trimesh.load(path,
 process=False)``: the same values in the same order) and declines (returns None) any other file, which
-`phonglab.geometry.objects.load_mesh` then hands to trimesh as before.
+`phonglab.geometry.meshes.load_mesh` then hands to trimesh as before.
 """
 
 from __future__ import annotations

@@ -21,8 +21,9 @@ from .._keys import set_key
 from .._lookup import choose, suggest
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
+from ..geometry.meshes import load_mesh, load_mesh_parts
 from ..geometry.mtl import MtlMaterial, obj_materials
-from ..geometry.objects import MAX_MESH_BYTES, Box, Plane, Sphere, Transform, load_mesh, load_mesh_parts
+from ..geometry.objects import MAX_MESH_BYTES, Box, Plane, Sphere, Transform
 from ..io.files import read_limited
 from ..io.toml import parse_toml
 from ..model.light_model import LIGHT_MODEL_PRESETS, LightModel

@@ -21,7 +21,8 @@ from .._validate import FLOAT32_MAX, as_choice, as_flag, as_integer, as_numbers,
 from ..display import DISPLAYS, ENCODINGS
 from ..errors import InputError
 from ..geometry.camera import MIN_FOV, OrthographicCamera, PerspectiveCamera
-from ..geometry.objects import Plane, Transform, load_mesh
+from ..geometry.meshes import load_mesh
+from ..geometry.objects import Plane, Transform
 from ..model.light_model import CLAMP_MODES, LIGHT_MODEL_PRESETS, SPECULAR_MODELS
 from ..model.lights import GL_SPOT_EXPONENT_MAX, NO_CUTOFF, DirectionalLight, PointLight, SpotLight, light_from_gl
 from ..model.materials import GL_MATERIALS, Material

@@ -14,7 +14,7 @@ __all__ = ["sample_mean"]
 
 
 @numba.njit(parallel=True, cache=True)
-def _sample_mean(mask, radiance, starts, out):
+def _sample_mean(mask: np.ndarray, radiance: np.ndarray, starts: np.ndarray, out: np.ndarray) -> None:
     """Write ``out[r, x]``, the mean of row ``r``'s samples at column ``x``; row r's hits start at starts[r]."""
     rows, width, count = mask.shape
     for r in numba.prange(rows):
