@@ -21,7 +21,7 @@ from numba.core.typing.templates import Signature
 from numba.extending import intrinsic, overload
 from numba.np import numpy_support
 
-__all__ = ["like", "power", "select"]
+__all__ = ["like", "power", "prefer_vector_width", "select"]
 
 _LN2 = 0.6931471805599453
 _TWO_OVER_LN2 = 2.8853900817779268
@@ -74,11 +74,31 @@ def _select_intrinsic(
     return if_true(types.boolean, if_true, if_false), codegen
 
 
+def _vector_width_intrinsic(typingctx: object, bits: types.Type) -> _Typed | None:
+    """Ask LLVM to vectorise the function being compiled with vectors of ``bits`` (a literal integer) bits.
+
+    It sets the function attribute ``"prefer-vector-width"``, which clang's ``-mprefer-vector-width`` sets:
+    LLVM's x86 default is 256 bits even where AVX-512 has 512-bit registers, and a width the CPU lacks falls
+    back to the widest it has. Called inside a ``prange`` body, it applies to the function numba compiles the
+    body into, where the loops are.
+    """
+    if not isinstance(bits, types.IntegerLiteral):
+        return None
+    attribute = f'"prefer-vector-width"="{bits.literal_value}"'
+
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+        set.add(builder.function.attributes, attribute)  # llvmlite's add() knows no key="value" attributes
+        return context.get_dummy_value()
+
+    return types.none(bits), codegen
+
+
 # numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
 # numba code sees (the builders above describe them in numba's own types).
 _bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bitcast_intrinsic(types.float32, types.int32)))
 _float_of = cast(Callable[[np.int32], np.float32], intrinsic(_bitcast_intrinsic(types.int32, types.float32)))
 select = cast(_Select, intrinsic(_select_intrinsic))
+prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
 
 
 @numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")
