@@ -83,17 +83,18 @@ def test_partial_manifest_line_is_repaired(reference, tmp_path):
 
 
 def test_sigkill_at_several_points_then_resume(reference, tmp_path):
-    """Kill the whole batch (parent and workers) with SIGKILL after 0, 2 and 5 finished jobs; each rerun
+    """Kill the whole batch (parent and workers) with SIGKILL after 0, 2 and 2 more finished jobs; each rerun
     resumes; the final outputs are the uninterrupted run's bytes and the manifest is consistent.
 
     Without reuse, so that the 4 renders finish one by one (with reuse the sweep is one group: see
-    `test_sigkill_while_a_shared_trace_is_shaded_then_resume`)."""
+    `test_sigkill_while_a_shared_trace_is_shaded_then_resume`). Each render's two jobs are recorded together,
+    so the steps stay small enough that the last kill comes before all 8 jobs are done."""
     jobs = write_toml(tmp_path / "jobs.toml", SWEEP_TOML)
     outdir = tmp_path / "out"
     command = [sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(outdir), "--workers", "2", "-q",
                "--no-reuse"]
     done_before: set[str] = set()
-    for kill_after in (0, 2, 5):
+    for kill_after in (0, 2, 2):
         process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE)
         try:
             deadline = time.monotonic() + 60
