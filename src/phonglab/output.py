@@ -33,18 +33,16 @@ from numpy.typing import NDArray
 
 from . import __version__
 from .display import quantize, to_display
-from .display._arrays import require_finite
-from .display.composite import background_attribute, exr_picture
+from .display.composite import background_attribute, read_picture
 from .display.transforms import output_colour_space
-from .errors import InputError
 from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
 from .io.atomic import atomic_files
-from .io.exr import read_exr, write_exr
+from .io.exr import write_exr
 from .io.png import DISPLAY_TAGS, write_png
 from .metadata import display_metadata, metadata, metadata_of
 from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
-from .spaces import WorkingSpace, space_of_header, working_space
+from .spaces import WorkingSpace, working_space
 
 __all__ = ["DATA_LAYERS", "Radiance", "output_paths", "png_bytes", "png_tag", "png_writer", "provenance",
            "read_radiance", "write_display", "write_outputs"]
@@ -229,13 +227,7 @@ def read_radiance(path: str | os.PathLike[str]) -> Radiance:
         `phonglab.io.exr.read_exr`), or holds NaN or infinite pixels (naming the file and counting them).
     """
     source = os.fspath(path)
-    rgb, header, layers = read_exr(source)
-    require_finite(rgb, source)
-    try:
-        rgb = exr_picture(rgb, header, layers)
-    except InputError as error:
-        raise error.within(source=source) from None
-    space, attribute = space_of_header(header)
+    rgb, header, space, attribute = read_picture(source)
     values = metadata_of(header)
     values.pop("background", None)  # composited in already: a render's PNG does not name it either
     if "working_space" not in values:

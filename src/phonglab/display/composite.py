@@ -10,15 +10,19 @@ read back composites the same way (`exr_picture`), so a picture re-displayed fro
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..io.exr import read_exr
 from ..metadata import metadata
+from ..spaces import WorkingSpace, space_of_header
+from ._arrays import require_finite
 
-__all__ = ["BACKGROUND_KEY", "background_attribute", "exr_picture", "over"]
+__all__ = ["BACKGROUND_KEY", "background_attribute", "exr_picture", "over", "read_picture"]
 
 BACKGROUND_KEY = next(iter(metadata(background="")))
 """The EXR attribute naming the background colour: ``phonglab:background``."""
@@ -86,3 +90,39 @@ def exr_picture(rgb: ArrayLike, header: Mapping[str, object],
         raise InputError("must be a JSON list of three finite numbers", key=BACKGROUND_KEY, value=text)
     alpha = np.asarray(layers["A"][0])[..., 0]
     return over(rgb, alpha, background)
+
+
+def read_picture(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], dict, WorkingSpace, str | None]:
+    """Read an EXR (phonglab's or another tool's) as the picture the display path starts from.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An EXR with ``R``, ``G``, ``B`` channels.
+
+    Returns
+    -------
+    rgb : numpy.ndarray, shape (H, W, 3), float32
+        The picture, all finite, composited over ``phonglab:background`` where the file is a premultiplied
+        render (`exr_picture`).
+    header : dict
+        The header attributes (`phonglab.io.exr.read_exr`).
+    space : WorkingSpace
+        The space the header names (`phonglab.spaces.space_of_header`).
+    attribute : str or None
+        The attribute the space was read from; ``None`` where it was assumed.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read as an RGB EXR, or holds NaN or infinite pixels (one line naming the file).
+    """
+    source = os.fspath(path)
+    rgb, header, layers = read_exr(source)
+    require_finite(rgb, source)
+    try:
+        picture = exr_picture(rgb, header, layers)
+    except InputError as error:
+        raise error.within(source=source) from None
+    space, attribute = space_of_header(header)
+    return picture, header, space, attribute

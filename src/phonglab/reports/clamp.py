@@ -58,10 +58,9 @@ from ..display import (
     quantize,
     to_display,
 )
-from ..display.composite import exr_picture
-from ..errors import InputError
+from ..display.composite import read_picture
 from ..io.atomic import atomic_files
-from ..io.exr import read_exr, write_exr
+from ..io.exr import write_exr
 from ..io.png import write_png
 from ..metadata import display_metadata, metadata
 from . import contact
@@ -584,13 +583,5 @@ def read_render(path: str | os.PathLike[str]) -> tuple[NDArray[np.float32], str,
         :func:`phonglab.io.exr.read_exr`), or holds NaN/infinite pixels (the
         message names the file and counts them).
     """
-    rgb, header, layers = read_exr(path)
-    message = _non_finite_message(os.fspath(path), rgb)
-    if message:
-        raise ValueError(message)
-    try:
-        rgb = exr_picture(rgb, header, layers)
-    except InputError as error:
-        raise error.within(source=os.fspath(path)) from None
-    space, attribute = spaces.space_of_header(header)
+    rgb, _header, space, attribute = read_picture(path)
     return rgb, space.name, attribute
