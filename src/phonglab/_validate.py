@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 
 import numpy as np
@@ -14,8 +15,12 @@ import numpy as np
 from ._lookup import choose
 from .errors import InputError
 
-__all__ = ["FLOAT32_MAX", "as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative", "as_numbers",
-           "as_positive", "as_scalar", "as_string", "as_triple"]
+__all__ = ["FLOAT32_MAX", "PLAIN_NAME", "as_choice", "as_direction", "as_flag", "as_integer", "as_nonnegative",
+           "as_numbers", "as_positive", "as_scalar", "as_string", "as_triple"]
+
+PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+"""A file base name phonglab writes under (``output.name``, ``--name``, a batch job's name): a letter or digit,
+then letters, digits, ``.``, ``_`` and ``-``."""
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 """The largest magnitude a number may have (≈ 3.4e38): the shading kernel computes in float32."""

@@ -59,7 +59,7 @@ from typing import Any
 
 from .. import __version__
 from .._lookup import suggest
-from .._validate import as_flag
+from .._validate import PLAIN_NAME, as_flag
 from ..errors import NO_VALUE, InputError, JobsError
 from ..io.toml import read_toml
 from .keys import flatten_keys, format_key, lookup_key, parse_key
@@ -70,7 +70,6 @@ _TOP_KEYS = ("scenes", "name", "aovs", "set", "grid", "zip", "jobs")
 _ENTRY_KEYS = ("scene", "name", "set", "sweep")
 _DEFAULT_TEMPLATE = "{scene}-{index}"
 _SPECIAL_FIELDS = ("scene", "index")
-_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 _UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
 _SHADING_TABLES, _OBJECT_MATERIAL_KEYS = ("output", "materials", "lights"), ("material", "back_material")
 _TRACED_RENDER_KEYS = ("width", "height", "samples")  # what Job.trace_key keeps of [render]
@@ -488,7 +487,7 @@ def _field_text(reader: _Reader, base: _Base, part: tuple[str, Any], doc: dict[s
 def _job_name(reader: _Reader, base: _Base, doc: dict[str, Any], index: int, width: int) -> str:
     name = "".join(part if isinstance(part, str) else _field_text(reader, base, part, doc, index, width)
                    for part in base.template.parts)
-    if not _SAFE_NAME.fullmatch(name) or ".." in name or len(name) > _MAX_NAME:
+    if not PLAIN_NAME.fullmatch(name) or ".." in name or len(name) > _MAX_NAME:
         raise reader.error(base.template.where, f"job {index} would be named {name!r}: a name must start "
                            f"with a letter or digit, use only letters, digits, '.', '_', '-' and be at most "
                            f"{_MAX_NAME} characters")

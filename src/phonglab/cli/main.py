@@ -282,17 +282,14 @@ def _reporting_warnings(call: Callable[..., _T], *args: object) -> _T:
     return value
 
 
-_PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
-"""A file base name the output may have (as ``output.name`` in a scene file)."""
-
-
 def _display(args: argparse.Namespace) -> int:
+    from .._validate import PLAIN_NAME
     from ..display.transforms import DISPLAYS
     from ..output import read_radiance, write_display
 
     choose(args.display, DISPLAYS, "display", key="--display")
     name = args.input.stem if args.name is None else args.name
-    if not _PLAIN_NAME.fullmatch(name):
+    if not PLAIN_NAME.fullmatch(name):
         raise InputError("must be a plain file name (letters, digits, . _ -)", key="--name", value=name)
     settings = _display_settings(args, name)
     radiance = read_radiance(args.input)

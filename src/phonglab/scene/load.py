@@ -10,7 +10,6 @@ defaults are in `phonglab.scene.schema`.
 from __future__ import annotations
 
 import hashlib
-import re
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ import numpy as np
 
 from .._keys import set_key
 from .._lookup import choose, suggest
+from .._validate import PLAIN_NAME
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
 from ..geometry.meshes import load_mesh, load_mesh_parts
@@ -403,7 +403,7 @@ def _output(raw: object, context: _Context) -> OutputSettings:
     if png["bits"] not in (8, 16):
         raise context.error("output.png.bits", "must be 8 or 16", png["bits"])
     name = values["name"]
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name):
+    if not PLAIN_NAME.fullmatch(name):
         raise context.error("output.name", "must be a plain file name (letters, digits, . _ -)", name)
     return OutputSettings(
         name=name, exr_half=exr["half"], exr_compression=exr["compression"], aovs=values["aovs"] is not False,
