@@ -35,15 +35,13 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from .. import __version__
+from .._batch_defaults import DEFAULT_RECYCLE_AFTER
 from .._validate import as_integer
 from .jobs import Job
 from .manifest import OUTPUT_KINDS
 
 __all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Group", "Outcomes", "check_worker_options", "choose_executor",
            "one_line", "render_group", "render_job", "usable_cores"]
-
-DEFAULT_RECYCLE_AFTER = 100
-"""Renders (render groups) a local worker process makes before it is replaced by a fresh one."""
 
 Group = tuple[Job, ...]
 """A render group: jobs with one `Job.trace_key` (or one `Job.render_key`), in batch order; the first one's
