@@ -28,7 +28,7 @@ def test_one_and_two_workers_give_identical_bytes(reference, tmp_path):
             assert outputs(outdir) == reference
             assert_consistent(outdir, NAMES)
     pids = {r["worker"]["pid"] for r in job_records(tmp_path / "w1-False")}
-    assert len(pids) == 2 and os.getpid() not in pids  # 8 jobs, 4 renders, a fresh process after every 3
+    assert len(pids) == 3 and os.getpid() not in pids  # 8 jobs rendered alone, a fresh process after every 3
 
 
 def test_a_job_that_kills_its_worker_is_recorded_and_the_others_finish(reference, tmp_path):

@@ -86,9 +86,9 @@ def test_sigkill_at_several_points_then_resume(reference, tmp_path):
     """Kill the whole batch (parent and workers) with SIGKILL after 0, 2 and 2 more finished jobs; each rerun
     resumes; the final outputs are the uninterrupted run's bytes and the manifest is consistent.
 
-    Without reuse, so that the 4 renders finish one by one (with reuse the sweep is one group: see
-    `test_sigkill_while_a_shared_trace_is_shaded_then_resume`). Each render's two jobs are recorded together,
-    so the steps stay small enough that the last kill comes before all 8 jobs are done."""
+    Without reuse, so that the 8 jobs finish one by one (with reuse the sweep is one group: see
+    `test_sigkill_while_a_shared_trace_is_shaded_then_resume`), in steps small enough that the last kill comes
+    before all 8 are done."""
     jobs = write_toml(tmp_path / "jobs.toml", SWEEP_TOML)
     outdir = tmp_path / "out"
     command = [sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(outdir), "--workers", "2", "-q",

@@ -103,15 +103,16 @@ def test_the_12_job_sweep_is_one_trace_four_shadings_and_the_bytes_of_each_job_a
     assert [(r["traces"], r["renders"]) for r in manifest(outdir) if r["record"] == "run"] == [(1, 4)]
 
 
-def test_no_reuse_traces_once_per_render_and_writes_the_same_bytes(alone, tmp_path, monkeypatch):
+def test_no_reuse_renders_every_job_alone_and_writes_the_same_bytes(alone, tmp_path, monkeypatch):
     calls = _count(monkeypatch)
     outdir = tmp_path / "out"
     assert run(SHININESS_EXPOSURE, outdir, workers=0, reuse=False).exit_code == 0
-    assert calls == {"trace_scene": 4, "shade_scene": 4}
+    assert calls == {"trace_scene": 12, "shade_scene": 12}
     assert outputs(outdir) == alone
-    assert [(r["traces"], r["renders"]) for r in manifest(outdir) if r["record"] == "run"] == [(4, 4)]
-    assert {r["name"]: r["reused_trace"] for r in job_records(outdir)} == {
-        f"teapot-s{s}-ev{e}": None if e == -1 else f"teapot-s{s}-ev-1" for s in (4, 16, 64, 128) for e in (-1, 0, 1)}
+    assert [(r["traces"], r["renders"]) for r in manifest(outdir) if r["record"] == "run"] == [(12, 12)]
+    records = job_records(outdir)
+    assert [(r["reused_trace"], r["reused_render"]) for r in records] == [(None, None)] * 12
+    assert all("trace" in r["timings"] and "shade" in r["timings"] for r in records)
 
 
 def test_sigkill_while_a_shared_trace_is_shaded_then_resume(alone, tmp_path):

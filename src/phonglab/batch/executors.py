@@ -2,7 +2,7 @@
 
 The unit of work is a *render group*: jobs that share one traced G-buffer (their
 `phonglab.batch.jobs.Job.trace_key` is the same: a sweep of materials, lights or exposure, say) or, without
-reuse, one render (their `phonglab.batch.jobs.Job.render_key` is). Workers (local processes, or Dask workers)
+reuse, one job alone. Workers (local processes, or Dask workers)
 trace a group's camera rays once (`phonglab.render.trace_scene`), shade that trace once per render key
 (`phonglab.render.shade_scene`) and return each job's encoded EXR and PNG as bytes; the batch process alone
 writes the files (temporary name, then rename) and the manifest, so a local run and a cluster run produce the
@@ -44,8 +44,8 @@ __all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Group", "Outcomes", "chec
            "one_line", "render_group", "render_job", "usable_cores"]
 
 Group = tuple[Job, ...]
-"""A render group: jobs with one `Job.trace_key` (or one `Job.render_key`), in batch order; the first one's
-trace serves them all, the first of each render key's shading serves that key's jobs."""
+"""A render group: jobs with one `Job.trace_key` (or one job alone), in batch order; the first one's trace
+serves them all, the first of each render key's shading serves that key's jobs."""
 
 Outcomes = Iterator[tuple[Job, dict[str, Any]]]
 """What an executor yields: each job with its `render_job` result, as the jobs finish."""

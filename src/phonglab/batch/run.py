@@ -6,7 +6,8 @@ resumes where it stopped. Jobs of one run with the same camera, geometry and pic
 materials, lights, light model, exposure or display) are traced once, and jobs that differ only in their
 ``[output]`` are shaded once (`render_groups`); each job's files are still its own, byte for byte those it gets
 rendered alone, and its record names the jobs whose trace and render it reused (``reused_trace``,
-``reused_render``). ``reuse=False`` traces once per render instead (what batches did before).
+``reused_render``). ``reuse=False`` renders every job alone instead (traced, shaded and written by itself,
+sharing nothing with any other job).
 """
 
 from __future__ import annotations
@@ -95,13 +96,15 @@ def _plan(jobs: Sequence[Job], latest: Mapping[str, dict[str, Any]], outdir: Pat
 
 
 def render_groups(jobs: Sequence[Job], reuse: bool = True) -> list[Group]:
-    """The jobs grouped by `Job.trace_key` (by `Job.render_key` without ``reuse``).
+    """The jobs grouped by `Job.trace_key`; without ``reuse``, each job a group of its own.
 
     Each group is in batch order, the groups in order of their first job.
     """
+    if not reuse:
+        return [(job,) for job in jobs]
     groups: dict[str, list[Job]] = {}
     for job in jobs:
-        groups.setdefault(job.trace_key if reuse else job.render_key, []).append(job)
+        groups.setdefault(job.trace_key, []).append(job)
     return [tuple(group) for group in groups.values()]
 
 
@@ -210,8 +213,8 @@ def run(
     start_method
         ``"forkserver"`` or ``"spawn"`` for the local workers (default: forkserver where available).
     reuse
-        Trace jobs with the same camera, geometry and picture size once and shade that trace per job (False:
-        one trace per render, jobs differing only in ``[output]`` still sharing it). The files are the same.
+        Trace jobs with the same camera, geometry and picture size once and shade that trace once per render
+        key (False: render every job alone, one trace and one shading per job). The files are the same.
 
     Returns
     -------
@@ -246,7 +249,8 @@ def run(
     with manifest:
         manifest.append({"record": "run", "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                          "phonglab_version": __version__, "jobs": len(job_list), "to_run": len(to_run),
-                         "traces": len(groups), "renders": len({job.render_key for job in to_run}),
+                         "traces": len(groups), "renders": sum(len({job.render_key for job in group})
+                                                               for group in groups),
                          "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
         started = time.time()
         for done, (job, outcome) in enumerate(outcomes, start=1):

@@ -4,6 +4,11 @@ trimesh reads the geometry (``v``/``vn``/``f`` at full precision; a plain OBJ li
 `phonglab.geometry.obj.read_plain_obj`); the materials an OBJ names come from phonglab's own MTL reader
 (`phonglab.geometry.mtl`), never from trimesh (it rounds colours to 8 bits). Normals stored in the file are kept,
 per face group.
+
+Each file is read once per process: what `load_mesh`, `load_mesh_parts` and `mesh_materials` read from it is
+kept (read-only) under the file's identity (resolved path, device, inode, size, modification and change times
+in nanoseconds), so a batch or a script that loads one scene many times parses its meshes once, and a file
+changed since is read again (`_cached`).
 """
 
 from __future__ import annotations
@@ -11,18 +16,76 @@ from __future__ import annotations
 import io
 import os
 import warnings
-from collections.abc import Iterable, Mapping
+from collections import OrderedDict
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
 from ..errors import InputError
 from ..io.files import read_limited
-from .mtl import obj_materials
+from .mtl import ObjMaterials, obj_materials
 from .obj import read_plain_obj
 from .objects import _LARGEST_MERGED, MAX_MESH_BYTES, Mesh, MeshFile, Transform
 
-__all__ = ["load_mesh", "load_mesh_parts"]
+__all__ = ["load_mesh", "load_mesh_parts", "mesh_materials"]
+
+_T = TypeVar("_T")
+
+_CACHE_BYTES = 2**28
+"""The most bytes of arrays `_cached` keeps (256 MiB; the least recently used files go first)."""
+_CACHE: OrderedDict[tuple[Any, ...], tuple[Any, int]] = OrderedDict()
+
+
+def _identity(path: Path) -> tuple[Any, ...]:
+    """What tells one version of the file ``path`` from another: resolved path, device, inode, size, times (ns)."""
+    status = path.stat()
+    return (str(path.resolve()), status.st_dev, status.st_ino, status.st_size, status.st_mtime_ns,
+            status.st_ctime_ns)
+
+
+def _cached(path: Path, what: str, read: Callable[[], tuple[_T, int]]) -> _T:
+    """The value ``read()`` returns for the file ``path``, read once per version of the file (module docstring).
+
+    ``read()`` returns the value and how many bytes of arrays it holds; ``what`` names the kind of value (two
+    kinds of one file are kept apart). The value must not be changed by its users (arrays in it are marked
+    read-only). A value larger than `_CACHE_BYTES` is not kept, nor an error ``read()`` raises.
+    """
+    key = (what, *_identity(path))
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key][0]
+    value, size = read()
+    _CACHE[key] = (value, size)
+    while sum(size for _, size in _CACHE.values()) > _CACHE_BYTES:
+        _CACHE.popitem(last=False)
+    return value
+
+
+def _read_only(*arrays: np.ndarray | None) -> int:
+    """Mark ``arrays`` (None skipped) read-only; returns their size in bytes."""
+    for array in arrays:
+        if array is not None:
+            array.setflags(write=False)
+    return sum(array.nbytes for array in arrays if array is not None)
+
+
+def mesh_materials(path: str | os.PathLike[str]) -> ObjMaterials:
+    """The ``mtllib`` and ``usemtl`` statements of the OBJ file ``path`` (`phonglab.geometry.mtl.obj_materials`).
+
+    Raises
+    ------
+    ValueError
+        If the file is not a regular file or is larger than `MAX_MESH_BYTES` (the message names the path).
+    """
+    path = Path(path)
+
+    def read() -> tuple[ObjMaterials, int]:
+        text = read_limited(path, "mesh", ValueError, limit=MAX_MESH_BYTES)
+        return obj_materials(text.decode("utf-8", errors="replace")), 0
+
+    return _cached(path, "materials", read)
 
 
 def _material_name(geometry) -> str | None:
@@ -87,7 +150,7 @@ def _read_obj(path: Path):
     import trimesh
 
     text = read_limited(path, "mesh", ValueError, limit=MAX_MESH_BYTES)
-    names = {name for name, _ in obj_materials(text.decode("utf-8", errors="replace")).uses}
+    names = {name for name, _ in mesh_materials(path).uses}
     # trimesh reads the first `mtllib` only, and only if there is one: this one answers every name
     named = b"mtllib phonglab-usemtl-names.mtl\n" + text
     return trimesh.load(io.BytesIO(named), file_type="obj", resolver=_UsemtlNames(names), process=False)
@@ -107,13 +170,23 @@ def _group_ids(groups: list[tuple[str | None, int]], materials: Mapping[str, int
 
 
 def _read_mesh(path: Path, named: bool):
-    """``(vertices, faces, file normals or None, groups)`` of a mesh file (see `load_mesh`).
+    """``(vertices, faces, file normals or None, groups)`` of a mesh file (see `load_mesh`), read-only.
 
     ``groups`` lists ``(usemtl name or None, face count)`` in the faces' order; with ``named`` an OBJ's
-    groups carry their ``usemtl`` names, else none has a name.
+    groups carry their ``usemtl`` names, else none has a name. Read once per version of the file (`_cached`).
     """
     if not path.is_file():
         raise ValueError(f"{path}: mesh file does not exist")
+
+    def read():
+        vertices, faces, normals, groups = _parse_mesh(path, named)
+        return (vertices, faces, normals, tuple(groups)), _read_only(vertices, faces, normals)
+
+    return _cached(path, f"mesh named={named}", read)
+
+
+def _parse_mesh(path: Path, named: bool):
+    """`_read_mesh`'s value, read from the file."""
     plain = read_plain_obj(path) if path.suffix.lower() == ".obj" else None
     if plain is not None:  # phonglab's own meshes, without trimesh (its import costs more than a small render)
         vertices, faces, normals = plain

@@ -21,9 +21,9 @@ from .._lookup import choose, suggest
 from .._validate import PLAIN_NAME
 from ..errors import NO_VALUE, InputError, SceneError
 from ..geometry.camera import OrthographicCamera, PerspectiveCamera
-from ..geometry.meshes import load_mesh, load_mesh_parts
-from ..geometry.mtl import MtlMaterial, obj_materials
-from ..geometry.objects import MAX_MESH_BYTES, Box, Plane, Sphere, Transform
+from ..geometry.meshes import load_mesh, load_mesh_parts, mesh_materials
+from ..geometry.mtl import MtlMaterial
+from ..geometry.objects import Box, Plane, Sphere, Transform
 from ..io.files import read_limited
 from ..io.toml import parse_toml
 from ..model.light_model import LIGHT_MODEL_PRESETS, LightModel
@@ -366,8 +366,7 @@ def _mesh(values: dict[str, Any], ids: dict[str, int | None], transform: Transfo
     statements = None
     if path.suffix.lower() == ".obj":
         try:
-            statements = obj_materials(read_limited(path, "mesh", ValueError, limit=MAX_MESH_BYTES)
-                                       .decode("utf-8", errors="replace"))
+            statements = mesh_materials(path)
         except ValueError as error:
             raise context.located(error, where) from None
     if not statements or not statements.uses:
