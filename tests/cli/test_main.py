@@ -310,7 +310,7 @@ class TestExitCodes:
         assert err.startswith("phonglab: error: ") and err.count("\n") == 1 and str(blocker) in err
 
     def test_ctrl_c_is_interrupted(self, monkeypatch, tmp_path, capsys):
-        import phonglab.cli.batch as batch
+        import phonglab.batch as batch
 
         def interrupt(*args, **kwargs):
             raise KeyboardInterrupt
@@ -403,7 +403,7 @@ class TestHostileInputsAndFaults:
                 stream.write(b"\x89PNG")
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-        monkeypatch.setattr(phonglab.output, "write_png", full)
+        monkeypatch.setattr(phonglab.output, "write_png_bytes", full)
         assert main(["render", str(scene_file), "-o", str(out), "--exposure", "1", "-q"]) == ExitCode.FAILURE
         assert capsys.readouterr().err == f"phonglab: error: {out / 'tiny.png'}: No space left on device\n"
         assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the old pair, untouched
@@ -456,12 +456,12 @@ class TestHostileInputsAndFaults:
         assert capsys.readouterr().err == f"phonglab: error: {scene_file}: ran out of memory (MemoryError)\n"
 
     def test_recursion_error_in_a_batch_names_the_jobs_file(self, tmp_path, capsys, monkeypatch):
-        import phonglab.cli.batch
+        import phonglab.batch
 
         def nested(*args, **kwargs):
             raise RecursionError("maximum recursion depth exceeded")
 
-        monkeypatch.setattr(phonglab.cli.batch, "run", nested)
+        monkeypatch.setattr(phonglab.batch, "run", nested)
         jobs = tmp_path / "jobs.toml"
         jobs.write_text('scenes = ["default"]\n')
         assert main(["batch", str(jobs), "-o", str(tmp_path / "out")]) == ExitCode.FAILURE

@@ -1,6 +1,7 @@
 """``phonglab batch``: its options, the plan of a dry run, progress and the summary line.
 
 The work is `phonglab.batch.run`'s; errors are reported and mapped to exit codes by `phonglab.cli.main`.
+The batch machinery (numpy, the executors) is imported when the command runs, not when the parser is built.
 """
 
 from __future__ import annotations
@@ -9,14 +10,15 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
-from ..batch import DEFAULT_RECYCLE_AFTER, BatchResult, run
-from ..batch.executors import check_worker_options
-from ..batch.jobs import canonical_json
-from ..batch.run import ProgressCallback
+from .._batch_defaults import DEFAULT_RECYCLE_AFTER
 from .exit_codes import ExitCode
 from .progress import Progress
+
+if TYPE_CHECKING:
+    from ..batch import BatchResult
+    from ..batch.run import ProgressCallback
 
 __all__ = ["INTERRUPTED", "add_command", "print_plan", "run_command", "summary"]
 
@@ -50,8 +52,9 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="render on this Dask distributed scheduler's workers (they need phonglab)")
     parser.add_argument("--no-reuse", dest="reuse", action="store_false",
-                        help="trace every render on its own (default: jobs with the same camera, geometry and "
-                        "size share one trace and are shaded per job; the files are the same)")
+                        help="render every job alone: its own trace, shading and files, nothing shared with "
+                        "another job (default: jobs with the same camera, geometry and size share one trace, "
+                        "shaded once per distinct shading; the files are the same)")
     parser.add_argument("-n", "--dry-run", action="store_true", help="list the jobs and what would be done")
     again = parser.add_mutually_exclusive_group()
     again.add_argument("--retry-failed", action="store_true", help="render only the jobs that failed before")
@@ -63,6 +66,8 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
 
 def print_plan(result: BatchResult, stream: TextIO) -> None:
     """One line per job (action, name, scene, overrides), then the count of each action."""
+    from ..batch.jobs import canonical_json
+
     for job in result.jobs:
         values = " ".join(f"{key}={canonical_json(value)}" for key, value in job.overrides.items())
         stream.write(f"{result.actions[job.name]:<8} {job.name:<40} {job.scene}  {values}".rstrip() + "\n")
@@ -104,6 +109,9 @@ def run_command(args: argparse.Namespace) -> int:
     InputError
         For an invalid jobs file, scene or option (`phonglab.cli.main` prints it and exits 2).
     """
+    from ..batch import run
+    from ..batch.executors import check_worker_options
+
     check_worker_options({"workers": args.workers, "threads_per_worker": args.threads_per_worker,
                           "recycle_after": args.recycle_after}, spell=_option)
     if args.dry_run:
