@@ -9,10 +9,12 @@ and its colour space: ``colorInteropID`` (the OCIO/OpenImageIO interop ID, e.g. 
 (``cICP`` and the classic chunks). Both carry the same provenance under keys of one namespace
 (`phonglab.metadata.METADATA_KEYS`: ``phonglab:version``, ``phonglab:scene_sha256``…); the PNG adds how
 it was displayed.
-The two files are renamed into place together, after both are complete, or not at all.
+The two files are renamed into place together, after both are complete, or not at all. The PNG is made (display
+transform, quantisation, encoding) in a second thread while the EXR is written: OpenEXR, numpy and zlib
+release the GIL, so the two overlap.
 
 `write_display` makes the PNG again from an EXR (`read_radiance`: its space from its tags), through the same
-code path (`png_writer`): a render's float32 EXR displayed with the render's output settings gives the
+code path (`display_png`): a render's float32 EXR displayed with the render's output settings gives the
 render's PNG byte for byte. (A half-float EXR holds rounded radiance, so its PNG can differ by a code.)
 The PNG of an OpenColorIO display is tagged with the colour space of the display/view (`png_tag`).
 """
@@ -22,9 +24,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import tempfile
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -38,13 +40,13 @@ from .display.transforms import output_colour_space
 from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
 from .io.atomic import atomic_files
 from .io.exr import write_exr
-from .io.png import DISPLAY_TAGS, write_png
+from .io.png import DISPLAY_TAGS, encode_png, write_png_bytes
 from .metadata import display_metadata, metadata, metadata_of
 from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
 from .spaces import WorkingSpace, working_space
 
-__all__ = ["DATA_LAYERS", "Radiance", "output_paths", "png_bytes", "png_tag", "png_writer", "provenance",
+__all__ = ["DATA_LAYERS", "Radiance", "display_png", "output_paths", "png_bytes", "png_tag", "provenance",
            "read_radiance", "write_display", "write_outputs"]
 
 DATA_LAYERS = ("N", "P", "Z")
@@ -78,7 +80,8 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     The EXR is in the working space (its ``colorInteropID`` and ``chromaticities`` say which); the display
     transform converts to the display's primaries (Bradford adaptation where the whites differ). Both files
     are written to temporary names and renamed into place together; if either fails, neither is, and an
-    output folder this call created is removed again.
+    output folder this call created is removed again. The PNG is made in a second thread while this one
+    writes the EXR.
 
     Returns the two paths. ``outdir`` is created if needed.
     """
@@ -87,7 +90,7 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     attributes = provenance(scene)
     settings = scene.output
     space = working_space(scene.render.colour_space)
-    png = png_writer(result.over_background(), space, settings, attributes)  # may reject an OCIO view first
+    tag = png_tag(settings)  # rejects an unknown OpenColorIO display or view before any work
     layers = {"A": (result.alpha, None),
               **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
     exr_attributes = {**attributes, **background_attribute(result.background)}
@@ -100,7 +103,10 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
                   chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=exr_attributes,
                   matrices=matrices, layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
 
-    written = atomic_files(outdir, {exr_path.name: exr, png_path.name: png})
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png") as thread:
+        png = thread.submit(lambda: _display_png(result.over_background(), space, settings, attributes, tag))
+        written = atomic_files(outdir, {exr_path.name: exr,
+                                        png_path.name: lambda tmp: write_png_bytes(tmp, png.result())})
     return written[exr_path.name], written[png_path.name]
 
 
@@ -142,9 +148,9 @@ def png_tag(settings: OutputSettings) -> str | None:
     return None
 
 
-def png_writer(rgb: NDArray[np.floating], space: WorkingSpace, settings: OutputSettings,
-               attributes: Mapping[str, str]) -> Callable[[Path], None]:
-    """Make the PNG of scene-linear ``rgb`` now and return the function that writes it to a path.
+def display_png(rgb: NDArray[np.floating], space: WorkingSpace, settings: OutputSettings,
+                attributes: Mapping[str, str]) -> bytes:
+    """The PNG file of scene-linear ``rgb`` through the display path of ``settings``, as bytes.
 
     Parameters
     ----------
@@ -160,19 +166,18 @@ def png_writer(rgb: NDArray[np.floating], space: WorkingSpace, settings: OutputS
 
     Returns
     -------
-    callable
-        ``write(path)``: writes the PNG there (the pixels are computed already, so a bad display, view or
-        option has raised before anything is written).
+    bytes
+        The PNG: `display_code_values`, tagged by `png_tag`, encoded by `phonglab.io.png.encode_png`.
     """
-    code_values = display_code_values(rgb, settings, space)
-    tag = png_tag(settings)
+    return _display_png(rgb, space, settings, attributes, png_tag(settings))
+
+
+def _display_png(rgb: NDArray[np.floating], space: WorkingSpace, settings: OutputSettings,
+                 attributes: Mapping[str, str], tag: str | None) -> bytes:
+    """`display_png`, with the colour tag ``tag`` (`png_tag`) found already."""
     text = metadata(**metadata_of({**attributes, **display_metadata(settings.display, settings.encoding,
                                                                     settings.exposure)}))
-
-    def write(path: Path) -> None:
-        write_png(path, code_values, text=text, encoding=tag)
-
-    return write
+    return encode_png(display_code_values(rgb, settings, space), text=text, encoding=tag)
 
 
 def png_bytes(result: RenderResult) -> bytes:
@@ -184,11 +189,7 @@ def png_bytes(result: RenderResult) -> bytes:
     scene = result.scene
     settings = scene.output if scene is not None else OutputSettings()
     space = working_space(scene.render.colour_space if scene is not None else "sRGB")
-    write = png_writer(result.over_background(), space, settings, provenance(scene) if scene is not None else {})
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "render.png"
-        write(path)
-        return path.read_bytes()
+    return display_png(result.over_background(), space, settings, provenance(scene) if scene is not None else {})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -255,5 +256,5 @@ def write_display(radiance: Radiance, outdir: str | os.PathLike[str], settings: 
         when the display, view or an option is rejected.
     """
     name = f"{settings.name}.png"
-    png = png_writer(radiance.rgb, radiance.space, settings, radiance.provenance)
-    return atomic_files(Path(outdir), {name: png})[name]
+    data = display_png(radiance.rgb, radiance.space, settings, radiance.provenance)  # raises before any write
+    return atomic_files(Path(outdir), {name: lambda tmp: write_png_bytes(tmp, data)})[name]

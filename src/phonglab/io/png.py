@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .atomic import atomic_output
 
-__all__ = ["DISPLAY_TAGS", "ENCODING_TAGS", "encode_png", "read_png", "write_png"]
+__all__ = ["DISPLAY_TAGS", "ENCODING_TAGS", "encode_png", "read_png", "write_png", "write_png_bytes"]
 
 #: Rendering intent stored in the sRGB chunk: 0 = perceptual.
 SRGB_RENDERING_INTENT = 0
@@ -51,8 +51,9 @@ SRGB_GAMA = 45455
 SRGB_CHRM = (31270, 32900, 64000, 33000, 30000, 60000, 15000, 6000)
 #: cHRM of Display P3 (P3 primaries, D65 white), in units of 1e-5.
 P3_D65_CHRM = (31270, 32900, 68000, 32000, 26500, 69000, 15000, 6000)
-#: zlib level of the IDAT stream (libpng's default).
-ZLIB_LEVEL = 6
+#: zlib level of the IDAT stream: 4 deflates a filtered render 2-3× faster than libpng's default 6, for files
+#: 5-15 % larger (measured on the default scene at 1920×1080, 8 and 16 bits: ``scripts/bench_png.py``).
+ZLIB_LEVEL = 4
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _BITS = {np.dtype(np.uint8): 8, np.dtype(np.uint16): 16}
@@ -161,19 +162,50 @@ def _colour_chunks(encoding: str | None) -> list[tuple[bytes, bytes]]:
         raise ValueError(f"encoding: must be one of {listed}, got {encoding!r}") from None
 
 
-_BYTE_COST = np.minimum(np.arange(256), 256 - np.arange(256)).astype(np.uint16)
-"""|b| of a filtered byte b read as a signed int8: the cost libpng's filter heuristic sums."""
+_BLOCK_BYTES = 1 << 17
+"""Bytes of scanlines filtered at a time: the candidates of a block stay in the CPU's cache."""
 
 
 def _paeth(left: NDArray[np.uint8], up: NDArray[np.uint8], upper_left: NDArray[np.uint8]) -> NDArray[np.uint8]:
-    """The Paeth predictor (PNG specification 9.4), elementwise on bytes."""
-    a, b, c = (x.astype(np.int16) for x in (left, up, upper_left))
-    estimate = a + b - c
-    distance_left = np.abs(estimate - a)
-    distance_up = np.abs(estimate - b)
-    distance_corner = np.abs(estimate - c)
-    use_left = (distance_left <= distance_up) & (distance_left <= distance_corner)
-    return np.where(use_left, a, np.where(distance_up <= distance_corner, b, c)).astype(np.uint8)
+    """The Paeth predictor (PNG specification 9.4), elementwise on bytes, in uint8 arithmetic.
+
+    With ``p = a + b - c`` the distances are ``pa = |b - c|``, ``pb = |a - c|`` and ``pc = |(b - c) + (a - c)|``:
+    ``pa + pb`` where ``b - c`` and ``a - c`` have the same sign (then ``pc`` is the largest and the nearer of
+    ``a`` and ``b`` wins, ``a`` on a tie), else ``|pa - pb|`` (then ``a`` wins where ``2 pa <= pb``, ``b`` where
+    ``2 pb <= pa``, ``c`` otherwise), so no value needs more than 8 bits.
+    """
+    a, b, c = left, up, upper_left
+    pa = np.maximum(b, c) - np.minimum(b, c)
+    pb = np.maximum(a, c) - np.minimum(a, c)
+    same_sign = (b >= c) == (a >= c)
+    use_a = np.where(same_sign, pa <= pb, pa <= pb >> 1)
+    use_b = same_sign | (pb <= pa >> 1)
+    return np.where(use_a, a, np.where(use_b, b, c))
+
+
+def _signed_cost(filtered: NDArray[np.uint8]) -> NDArray[np.uint32]:
+    """Per row, the sum of the bytes' magnitudes read as signed int8 (what libpng's filter heuristic sums)."""
+    magnitude = np.abs(filtered.view(np.int8)).view(np.uint8)  # |-128| wraps to -128, which is 128 as uint8
+    return magnitude.sum(axis=1, dtype=np.uint32)
+
+
+def _filter_block(padded: NDArray[np.uint8], bpp: int, out: NDArray[np.uint8]) -> None:
+    """Filter the rows of one block into ``out`` ((n, B + 1): filter type byte, filtered bytes).
+
+    ``padded`` is (n + 1, B + bpp): the row above the block (zeros above the image) then the block's rows,
+    each behind ``bpp`` zero bytes (the "left" of a row's first pixel).
+    """
+    x, left = padded[1:, bpp:], padded[1:, :-bpp]
+    up, upper_left = padded[:-1, bpp:], padded[:-1, :-bpp]
+    average = (left & up) + ((left ^ up) >> 1)  # floor((left + up) / 2) without leaving 8 bits
+    # uint8 arithmetic wraps modulo 256, as the filters are defined.
+    candidates = (x, x - left, x - up, x - average, x - _paeth(left, up, upper_left))
+    choice = np.argmin(np.stack([_signed_cost(candidate) for candidate in candidates]), axis=0)
+    out[:, 0] = choice
+    for kind, candidate in enumerate(candidates):
+        chosen = choice == kind
+        if chosen.any():
+            out[chosen, 1:] = candidate[chosen]
 
 
 def _filtered_rows(rows: NDArray[np.uint8], bpp: int) -> NDArray[np.uint8]:
@@ -189,24 +221,17 @@ def _filtered_rows(rows: NDArray[np.uint8], bpp: int) -> NDArray[np.uint8]:
     Returns
     -------
     numpy.ndarray, shape (H, B + 1), uint8
-        Each row prefixed with its filter type byte, as the IDAT stream holds them.
+        Each row prefixed with its filter type byte, as the IDAT stream holds them (the first of the lowest
+        cost on a tie: None, Sub, Up, Average, Paeth). Filtered a block of rows at a time.
     """
-    left = np.zeros_like(rows)
-    left[:, bpp:] = rows[:, :-bpp]
-    up = np.zeros_like(rows)
-    up[1:] = rows[:-1]
-    upper_left = np.zeros_like(rows)
-    upper_left[1:, bpp:] = rows[:-1, :-bpp]
-    average = ((left.astype(np.uint16) + up) >> 1).astype(np.uint8)
-    # uint8 arithmetic wraps modulo 256, as the filters are defined.
-    candidates = (rows, rows - left, rows - up, rows - average, rows - _paeth(left, up, upper_left))
-    cost = np.stack([_BYTE_COST[c].sum(axis=1, dtype=np.uint32) for c in candidates])
-    choice = np.argmin(cost, axis=0)
-    out = np.empty((rows.shape[0], rows.shape[1] + 1), np.uint8)
-    out[:, 0] = choice
-    for kind, candidate in enumerate(candidates):
-        chosen = choice == kind
-        out[chosen, 1:] = candidate[chosen]
+    height, width = rows.shape
+    padded = np.zeros((height + 1, width + bpp), np.uint8)
+    padded[1:, bpp:] = rows
+    out = np.empty((height, width + 1), np.uint8)
+    step = max(1, _BLOCK_BYTES // width)
+    for start in range(0, height, step):
+        stop = min(start + step, height)
+        _filter_block(padded[start:stop + 1], bpp, out[start:stop])
     return out
 
 
@@ -220,7 +245,7 @@ def _encode(array: NDArray, bits: int, extra: list[tuple[bytes, bytes]]) -> byte
     height, width, _ = array.shape
     samples = array.astype(">u2" if bits == 16 else np.uint8, copy=False)
     rows = np.ascontiguousarray(samples).view(np.uint8).reshape(height, -1)
-    idat = zlib.compress(_filtered_rows(rows, 3 * bits // 8).tobytes(), ZLIB_LEVEL)
+    idat = zlib.compress(_filtered_rows(rows, 3 * bits // 8), ZLIB_LEVEL)
     header = struct.pack(">IIBBBBB", width, height, bits, 2, 0, 0, 0)  # colour type 2: RGB
     chunks = [(b"IHDR", header), *extra, (b"IDAT", idat), (b"IEND", b"")]
     return _PNG_SIGNATURE + b"".join(_chunk(kind, data) for kind, data in chunks)
@@ -263,7 +288,11 @@ def write_png(
     TypeError
         If the dtype is not uint8/uint16 or a text key or value is not a str.
     """
-    data = encode_png(encoded_uint, text=text, encoding=encoding)
+    return write_png_bytes(path, encode_png(encoded_uint, text=text, encoding=encoding))
+
+
+def write_png_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write a PNG file's bytes (from :func:`encode_png`) to ``path`` atomically; returns the path."""
     with atomic_output(path) as tmp:
         Path(tmp).write_bytes(data)
     return Path(path)
