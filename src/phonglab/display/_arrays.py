@@ -27,6 +27,5 @@ def count_label(array: NDArray, mask: NDArray[np.bool_]) -> str:
 
 def require_finite(array: NDArray, name: str) -> None:
     """Raise `ValueError` naming ``name`` and the number of pixels holding NaN or infinity, if any."""
-    bad = ~np.isfinite(array)
-    if bad.any():
-        raise ValueError(f"{name} has {count_label(array, bad)} with NaN or infinite values")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} has {count_label(array, ~np.isfinite(array))} with NaN or infinite values")

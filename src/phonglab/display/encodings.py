@@ -89,9 +89,11 @@ def srgb_encode(linear: ArrayLike) -> NDArray[np.floating]:
         If ``linear`` holds NaN or infinity.
     """
     values = _unit(linear, "linear")
-    curve = 1.055 * np.power(values, 1.0 / 2.4) - 0.055
-    encoded = np.where(values <= SRGB_LINEAR_THRESHOLD, 12.92 * values, curve)
-    return encoded.astype(values.dtype, copy=False)
+    encoded = np.power(values, 1.0 / 2.4)  # in the values' precision (float32 stays float32), then in place
+    encoded *= 1.055
+    encoded -= 0.055
+    np.multiply(values, 12.92, out=encoded, where=values <= SRGB_LINEAR_THRESHOLD)
+    return encoded
 
 
 def srgb_decode(encoded: ArrayLike) -> NDArray[np.floating]:
@@ -211,7 +213,7 @@ def encode(linear: ArrayLike, encoding: str = "srgb") -> NDArray[np.floating]:
     numpy.ndarray, shape (..., 3)
         Encoded values in [0, 1].
     """
-    return get_encoding(encoding).encode(clip(linear))
+    return get_encoding(encoding).encode(linear)  # each transfer function clamps first
 
 
 def decode(encoded: ArrayLike, encoding: str = "srgb") -> NDArray[np.floating]:

@@ -80,14 +80,14 @@ def quantize(
         raise ValueError(f"bits must be 8 or 16, got {bits!r}")
     values = as_float(encoded)
     require_finite(values, "encoded")
-    outside = (values < 0.0) | (values > 1.0)
-    if outside.any():
+    if values.size and (values.min() < 0.0 or values.max() > 1.0):
         raise ValueError(
-            f"encoded has {count_label(values, outside)} outside [0, 1]; "
+            f"encoded has {count_label(values, (values < 0.0) | (values > 1.0))} outside [0, 1]; "
             "apply a display transform before quantizing"
         )
     if dither_seed is not None:
         values = dither(values, bits, dither_seed)
-    maxval = float(2**bits - 1)
-    codes = np.floor(values.astype(np.float64) * maxval + 0.5)
-    return codes.astype(_QUANTIZE_DTYPES[bits])
+    scaled = values.astype(np.float64)  # in place from here: one float64 copy, then the code values
+    scaled *= float(2**bits - 1)
+    scaled += 0.5
+    return np.floor(scaled, out=np.empty(scaled.shape, _QUANTIZE_DTYPES[bits]), casting="unsafe")
