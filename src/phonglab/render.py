@@ -18,15 +18,16 @@ samples with background samples taking the background colour, i.e. what the PNG 
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
-from .geometry.rays import band_rays
-from .geometry.trace import GBuffer, Tracer
+from .geometry.trace import BandHits, GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
 from .shading import AOV_NAMES, ShadingWeights, shade
@@ -249,25 +250,37 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
     check_memory(scene, aovs=aovs)
     settings = scene.render
     width, height, n = settings.width, settings.height, settings.samples
+    per_pixel = n * n
     tracer = Tracer(scene.objects)
     alpha = np.empty((height, width), np.float32)
     geometry = _empty_geometry(height, width) if aovs else {}
     view_axis = np.asarray(scene.camera.view_direction)
     eye = np.asarray(scene.camera.position)
-    bands = []
-    for top in range(0, height, _TILE_ROWS):
+    rays = height * width * per_pixel
+    # the whole frame's hit arrays, each band writing its rays' stretch: its hits fill the stretch's start, and
+    # the pages past them are never touched
+    frame = BandHits(np.empty(rays, bool), alpha.reshape(-1), np.empty((rays, 3), np.float32),
+                     np.empty((rays, 3), np.float32), np.empty(rays, np.int32), np.empty(rays, bool))
+
+    def trace_band(top: int) -> _Band:
         rows = slice(top, min(top + _TILE_ROWS, height))
-        rays = band_rays(scene.camera, width, height, n, top, rows.stop - top)
-        hits = tracer.trace_hits(*rays)
-        hit = hits.mask.reshape(rows.stop - top, width, n * n)
-        bands.append(_Band(rows, hit, hits.P, hits.N, hits.object_id, hits.front_facing))
-        alpha[rows] = hit.mean(axis=2)
+        first, last = top * width * per_pixel, rows.stop * width * per_pixel
+        out = BandHits(frame.mask[first:last], frame.alpha[top * width:rows.stop * width], frame.P[first:last],
+                       frame.N[first:last], frame.object_id[first:last], frame.front_facing[first:last])
+        k = tracer.trace_band(scene.camera, width, height, n, top, rows.stop - top, out)
         if aovs:  # the geometry layers average float64 hits: traced again, as a GBuffer
-            band_shape = hit.shape + (3,)
-            _fill_geometry(geometry, rows, tracer.trace(rays[0].reshape(band_shape), rays[1].reshape(band_shape)),
+            _fill_geometry(geometry, rows, tracer.trace_camera(scene.camera, width, height, n, top, rows.stop - top),
                            eye, view_axis)
-        if progress is not None:
-            progress(rows.stop, height)
+        return _Band(rows, out.mask.reshape(rows.stop - top, width, per_pixel), out.P[:k], out.N[:k],
+                     out.object_id[:k], out.front_facing[:k])
+
+    bands = []
+    with ThreadPoolExecutor(numba.get_num_threads()) as pool:  # the kernels release the GIL
+        for band in pool.map(trace_band, range(0, height, _TILE_ROWS)):
+            bands.append(band)
+            if progress is not None:
+                progress(band.rows.stop, height)
+    tracer.close()
     return TracedScene((height, width, n), len(scene.objects), alpha, geometry, tuple(bands))
 
 

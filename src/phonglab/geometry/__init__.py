@@ -1,6 +1,6 @@
 """Geometry: cameras, objects (transforms, shapes), mesh files and tracing to a G-buffer.
 
-`camera`, `objects` and `meshes` import no compiled code; the tracing names (`GBuffer`, `Hits`, `Tracer`,
+`camera`, `objects` and `meshes` import no compiled code; the tracing names (`BandHits`, `GBuffer`, `Tracer`,
 `trace`, numba) load on first access (PEP 562), so loading a scene does not import numba.
 """
 
@@ -14,7 +14,7 @@ from .camera import *  # noqa: F403
 from .meshes import *  # noqa: F403
 from .objects import *  # noqa: F403
 
-_TRACE_NAMES = ("GBuffer", "Hits", "Tracer", "trace")
+_TRACE_NAMES = ("BandHits", "GBuffer", "Tracer", "trace")
 """Names loaded from `trace` on first access (its ``__all__``, which tests/test_layout.py compares)."""
 
 __all__ = [*_camera.__all__, *_objects.__all__, *_meshes.__all__, *_TRACE_NAMES]

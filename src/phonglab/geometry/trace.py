@@ -1,19 +1,23 @@
-"""Primary visibility: ``trace`` finds the nearest hit of every ray over all objects -> `GBuffer`.
+"""Primary visibility: the nearest hit of every ray over all objects -> `GBuffer`, or `BandHits` for a frame.
 
 How each kind of object is intersected:
 
-- :class:`Sphere` and infinite :class:`Plane`: analytically, in float64, in a compiled
-  (numba) kernel. A sphere under a non-uniform scale is an ellipsoid and is still exact.
+- :class:`Sphere` and infinite :class:`Plane`: analytically, in float64, in compiled (numba)
+  code. A sphere under a non-uniform scale is an ellipsoid and is still exact.
 - :class:`Mesh`, :class:`Box` and rectangular :class:`Plane`: as triangles in one Embree
-  BVH (float32; embreex is imported only when there are triangles). The distance of each
-  triangle hit is then recomputed in float64 against the triangle's plane, so hit points
-  are accurate to float64 rounding of that plane.
+  BVH (float32; `_embree`, 16 rays at a time, called from the same compiled loop). The
+  distance of each triangle hit is then recomputed in float64 against the triangle's plane,
+  so hit points are accurate to float64 rounding of that plane.
 
 Normals are transformed with the inverse transpose of ``world_from_object`` and
 renormalised. ``N`` and ``Ng`` are the surface's *outward* normals (for a mesh the side
 from which its faces wind counter-clockwise, for a plane the side its ``normal`` points
 to); they are **not** flipped towards the viewer: ``front_facing`` says which side a ray
 hit, and two-sided shading flips ``N`` where it is false.
+
+`Tracer.trace` traces given float64 rays into a `GBuffer`; `Tracer.trace_band` is the frame
+path: it generates a band of camera rays in registers (`camera.generate_rays`' formula) and writes the
+compact float32 hits `shade` reads. Both release the GIL, so threads can trace bands at once.
 """
 
 from __future__ import annotations
@@ -25,9 +29,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from . import _embree
+from .camera import Camera, OrthographicCamera, PerspectiveCamera
 from .objects import Box, Mesh, Plane, SceneObject, Sphere, face_normals, is_triangle_object, normalised, triangles
 
-__all__ = ["GBuffer", "Hits", "Tracer", "trace"]
+__all__ = ["BandHits", "GBuffer", "Tracer", "trace"]
 
 
 # --------------------------------------------------------------------------------------
@@ -80,22 +86,26 @@ class GBuffer:
 
 
 @dataclass(frozen=True, eq=False)
-class Hits:
-    """The hits of n rays in the compact layout `shade` reads: the k hit rays' records, in ray order.
+class BandHits:
+    """The arrays `Tracer.trace_band` writes for a band of rows × width pixels × S samples (n rays).
 
     Attributes
     ----------
     mask : numpy.ndarray, (n,) bool
-        The ray hit something.
-    P, N : numpy.ndarray, (k, 3) float32
-        World-space hit point (world units) and unit outward shading normal of each hit ray.
-    object_id : numpy.ndarray, (k,) int32
+        The ray hit something, rays in (row, column, sample) order.
+    alpha : numpy.ndarray, (rows · width,) float32
+        Each pixel's coverage: the fraction of its S samples that hit something.
+    P, N : numpy.ndarray, (≥ k, 3) float32
+        World-space hit point (world units) and unit outward shading normal of each of the k hit rays, in ray
+        order (the layout `shade` reads); rows from k on are left as they are.
+    object_id : numpy.ndarray, (≥ k,) int32
         Index of the hit object in the Tracer's objects.
-    front_facing : numpy.ndarray, (k,) bool
+    front_facing : numpy.ndarray, (≥ k,) bool
         The ray hit the outside / front side.
     """
 
     mask: np.ndarray
+    alpha: np.ndarray
     P: np.ndarray
     N: np.ndarray
     object_id: np.ndarray
@@ -103,179 +113,285 @@ class Hits:
 
 
 # --------------------------------------------------------------------------------------
-# Compiled kernels
+# The compiled kernel
+
+_PACKET, _FAR, _INVALID_ID = _embree.PACKET, _embree.FAR, _embree.INVALID_ID
+_ORG_X, _ORG_Y, _ORG_Z = (_embree.ORG + c * _embree.PACKET for c in range(3))
+_DIR_X, _DIR_Y, _DIR_Z = (_embree.DIR + c * _embree.PACKET for c in range(3))
+_TFAR, _U, _V, _PRIM_ID, _GEOM_ID, _INST_ID = (_embree.TFAR, _embree.U, _embree.V, _embree.PRIM_ID, _embree.GEOM_ID,
+                                               _embree.INST_ID)
+_RAYHIT_BYTES, _ARGS_BYTES = 4 * _embree.RAYHIT, 4 * _embree.ARGS
+"""A packet's words (`_embree.new_packet`), as `_trace` indexes them; x, y, z of ray i at ``_ORG_X + i`` …"""
 
 
-@numba.njit(cache=True, inline="always")
-def _sphere_t(o, d, m, centre, radius):
-    """Nearest positive ``t`` of ray ``o + t d`` (world) on an object-space sphere.
+def ray_frame(camera: Camera) -> tuple[np.ndarray, float, float, bool]:
+    """The camera as `_trace` reads it.
 
-    ``m`` is ``object_from_world`` (3x4); returns ``inf`` for a miss.
+    Returns
+    -------
+    frame
+        (4, 4) float64 ``world_from_camera`` (columns: right, up, backward, position).
+    spread_origin, spread_direction
+        Image-plane offset scale of the origins (half an orthographic view's height, world units) and of the
+        directions (tan of half a perspective camera's field of view); the other one is 0.
+    normalise
+        Whether the directions are normalised (perspective).
     """
-    ox = m[0, 0] * o[0] + m[0, 1] * o[1] + m[0, 2] * o[2] + m[0, 3] - centre[0]
-    oy = m[1, 0] * o[0] + m[1, 1] * o[1] + m[1, 2] * o[2] + m[1, 3] - centre[1]
-    oz = m[2, 0] * o[0] + m[2, 1] * o[1] + m[2, 2] * o[2] + m[2, 3] - centre[2]
-    dx = m[0, 0] * d[0] + m[0, 1] * d[1] + m[0, 2] * d[2]
-    dy = m[1, 0] * d[0] + m[1, 1] * d[1] + m[1, 2] * d[2]
-    dz = m[2, 0] * d[0] + m[2, 1] * d[1] + m[2, 2] * d[2]
-    a = dx * dx + dy * dy + dz * dz
-    b = ox * dx + oy * dy + oz * dz
-    c = ox * ox + oy * oy + oz * oz - radius * radius
-    disc = b * b - a * c
-    if disc < 0.0 or a == 0.0:
-        return np.inf
-    root = math.sqrt(disc)
-    # numerically stable roots of a t^2 + 2 b t + c = 0
-    q = -(b + root) if b >= 0.0 else -(b - root)
-    if q == 0.0:
-        return np.inf
-    t0 = q / a
-    t1 = c / q
-    if t0 > t1:
-        t0, t1 = t1, t0
-    if t0 > 0.0:
-        return t0
-    if t1 > 0.0:
-        return t1
-    return np.inf
+    frame = np.ascontiguousarray(camera.world_from_camera, dtype=np.float64)
+    if isinstance(camera, PerspectiveCamera):
+        return frame, 0.0, math.tan(math.radians(camera.fov) / 2.0), True
+    if isinstance(camera, OrthographicCamera):
+        return frame, camera.height / 2.0, 0.0, False
+    raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got {camera!r}")
 
 
-@numba.njit(parallel=True, cache=True)
-def _resolve(
-    origins, directions,
-    prim, tri_t,
-    tri_v0, tri_ng, tri_object,
-    sph_m, sph_centre, sph_radius, sph_normal_matrix, sph_object,
-    pln_point, pln_normal, pln_object,
-    t_out, object_out, kind_out, normal_out,
-):
-    """Nearest hit per ray over triangles (already traced) and analytic objects.
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _trace(camera, band, origins, directions, scene, packet, triangles, analytic,
+           mask, alpha, P, N, object_id, front_facing, t, Ng, V):
+    """Trace rays 16 at a time: Embree's nearest triangle, then the analytic objects, in float64.
 
-    Writes ``t_out`` (inf: miss), ``object_out`` (-1: miss), ``kind_out`` (0 triangle,
-    1 sphere, 2 plane, -1 miss) and, for analytic hits, ``normal_out`` (unit outward).
-    Triangle hits have ``t`` recomputed in float64 against the triangle's plane.
+    The rays: with ``origins`` empty, the camera rays of a band of rows (``camera``: `ray_frame`'s; ``band``:
+    width, height, n, top, rows), generated here by `camera.generate_rays`' formula, in (row, column, sample)
+    order; else ``origins``, ``directions`` (n, 3) float64.
+
+    The outputs: ``mask`` for every ray, ``alpha`` (when not empty) each pixel's coverage. With ``t`` empty
+    (the frame) ``P``, ``N``, ``object_id`` and ``front_facing`` are written for the k hit rays in ray order
+    (``P``, ``N`` float32); else (a `GBuffer`) every output has a row per ray, and ``t`` (inf, object -1 where
+    missed), ``Ng`` and ``V`` (-d / |d|, 0 for d = 0) are written too, ``P``, ``N``, ``Ng`` only where hit.
+    Returns k.
+
+    ``scene`` is the Embree scene's handle (0: no triangles), ``packet`` `_embree.new_packet`'s,
+    ``triangles`` and ``analytic`` `Tracer`'s packed arrays. A triangle's ``t`` is recomputed in float64
+    against its plane; a sphere's object-space origin is computed once for rays that share an origin.
     """
-    n = origins.shape[0]
-    for i in numba.prange(n):
-        o = origins[i]
-        d = directions[i]
-        best = np.inf
-        best_object = -1
-        kind = -1
-        p = prim[i]
-        if p >= 0:
-            ng = tri_ng[p]
-            denom = d[0] * ng[0] + d[1] * ng[1] + d[2] * ng[2]
-            if denom != 0.0:
-                v0 = tri_v0[p]
-                best = ((v0[0] - o[0]) * ng[0] + (v0[1] - o[1]) * ng[1]
-                        + (v0[2] - o[2]) * ng[2]) / denom
+    frame, spread_origin, spread_direction, normalise = camera
+    width, height, n, top, rows = band
+    floats, ints = packet
+    tri_planes, tri_object, tri_faces, tri_normals, tri_smooth = triangles
+    spheres, sphere_object, planes, plane_object = analytic
+    per_pixel = n * n
+    generate = origins.shape[0] == 0
+    per_ray = t.shape[0] > 0
+    count = rows * width * per_pixel if generate else origins.shape[0]
+    rays = np.empty((_PACKET, 6))
+    local = np.empty((sphere_object.shape[0], 4))  # the spheres' view of the origin (last_x, last_y, last_z)
+    last_x = last_y = last_z = np.nan
+    xs = np.empty(width * n)  # the image-plane coordinates of the band's sample columns and rows
+    for column in range(width):
+        for sx in range(n):
+            xs[column * n + sx] = (2.0 * (column + (sx + 0.5) / n) - width) / height
+    ys = np.empty(rows * n)
+    for row in range(rows):
+        for sy in range(n):
+            ys[row * n + sy] = (height - 2.0 * (top + row + (sy + 0.5) / n)) / height
+    row = 0
+    column = sx = sy = pixel = sample = covered = k = 0
+    for start in range(0, count, _PACKET):
+        size = min(_PACKET, count - start)
+        for i in range(size):
+            if generate:
+                x = xs[column * n + sx]
+                y = ys[row * n + sy]
+                plane = x * frame[0, 0] + y * frame[0, 1]
+                ox = frame[0, 3] + spread_origin * plane
+                dx = spread_direction * plane - frame[0, 2]
+                plane = x * frame[1, 0] + y * frame[1, 1]
+                oy = frame[1, 3] + spread_origin * plane
+                dy = spread_direction * plane - frame[1, 2]
+                plane = x * frame[2, 0] + y * frame[2, 1]
+                oz = frame[2, 3] + spread_origin * plane
+                dz = spread_direction * plane - frame[2, 2]
+                if normalise:
+                    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+                    dx /= length
+                    dy /= length
+                    dz /= length
+                sx += 1
+                if sx == n:
+                    sx = 0
+                    sy += 1
+                    if sy == n:
+                        sy = 0
+                        column += 1
+                        if column == width:
+                            column = 0
+                            row += 1
             else:
-                best = tri_t[i]
-            best_object = tri_object[p]
-            kind = 0
-        best_k = -1
-        for k in range(sph_radius.shape[0]):
-            t = _sphere_t(o, d, sph_m[k], sph_centre[k], sph_radius[k])
-            if t < best:
-                best = t
-                best_object = sph_object[k]
-                kind = 1
-                best_k = k
-        for k in range(pln_object.shape[0]):
-            nk = pln_normal[k]
-            denom = d[0] * nk[0] + d[1] * nk[1] + d[2] * nk[2]
-            if denom != 0.0:
-                pk = pln_point[k]
-                t = ((pk[0] - o[0]) * nk[0] + (pk[1] - o[1]) * nk[1]
-                     + (pk[2] - o[2]) * nk[2]) / denom
-                if 0.0 < t < best:
-                    best = t
-                    best_object = pln_object[k]
-                    kind = 2
-                    best_k = k
-        t_out[i] = best
-        object_out[i] = best_object
-        kind_out[i] = kind
-        if kind == 1:
-            m = sph_m[best_k]
-            c = sph_centre[best_k]
-            px = o[0] + best * d[0]
-            py = o[1] + best * d[1]
-            pz = o[2] + best * d[2]
-            lx = (m[0, 0] * px + m[0, 1] * py + m[0, 2] * pz + m[0, 3] - c[0]) / sph_radius[best_k]
-            ly = (m[1, 0] * px + m[1, 1] * py + m[1, 2] * pz + m[1, 3] - c[1]) / sph_radius[best_k]
-            lz = (m[2, 0] * px + m[2, 1] * py + m[2, 2] * pz + m[2, 3] - c[2]) / sph_radius[best_k]
-            w = sph_normal_matrix[best_k]
-            nx = w[0, 0] * lx + w[0, 1] * ly + w[0, 2] * lz
-            ny = w[1, 0] * lx + w[1, 1] * ly + w[1, 2] * lz
-            nz = w[2, 0] * lx + w[2, 1] * ly + w[2, 2] * lz
-            length = math.sqrt(nx * nx + ny * ny + nz * nz)
-            normal_out[i, 0] = nx / length
-            normal_out[i, 1] = ny / length
-            normal_out[i, 2] = nz / length
-        elif kind == 2:
-            normal_out[i, 0] = pln_normal[best_k, 0]
-            normal_out[i, 1] = pln_normal[best_k, 1]
-            normal_out[i, 2] = pln_normal[best_k, 2]
-
-
-@numba.njit(parallel=True, cache=True)
-def _fill(
-    origins, directions, t, obj, kind, analytic_normal, prim, bary_u, bary_v,
-    tri_ng, tri_faces, tri_normals, tri_smooth, materials, back_materials, index,
-    P, N, Ng, material_id, back_material_id, front_facing, mask,
-):
-    """Write ray ``i``'s resolved nearest hit into row ``index[i]`` of the G-buffer arrays (none where -1).
-
-    The output arrays may be float32 or float64; every value is computed in float64 and rounded once.
-    """
-    n = origins.shape[0]
-    for i in numba.prange(n):
-        j = index[i]
-        if j < 0:
-            continue
-        k = kind[i]
-        if k < 0:
-            material_id[j] = -1
-            back_material_id[j] = -1
-            continue
-        for c in range(3):
-            P[j, c] = origins[i, c] + t[i] * directions[i, c]
-        if k == 0:
-            p = prim[i]
-            gx, gy, gz = tri_ng[p, 0], tri_ng[p, 1], tri_ng[p, 2]
-            sx, sy, sz = gx, gy, gz
-            if tri_smooth[p]:
-                u = np.float64(bary_u[i])
-                v = np.float64(bary_v[i])
-                w = 1.0 - u - v
-                f = tri_faces[p]
-                ix = w * tri_normals[f[0], 0] + u * tri_normals[f[1], 0] + v * tri_normals[f[2], 0]
-                iy = w * tri_normals[f[0], 1] + u * tri_normals[f[1], 1] + v * tri_normals[f[2], 1]
-                iz = w * tri_normals[f[0], 2] + u * tri_normals[f[1], 2] + v * tri_normals[f[2], 2]
-                length = math.sqrt(ix * ix + iy * iy + iz * iz)
+                ox = origins[start + i, 0]
+                oy = origins[start + i, 1]
+                oz = origins[start + i, 2]
+                dx = directions[start + i, 0]
+                dy = directions[start + i, 1]
+                dz = directions[start + i, 2]
+            rays[i, 0] = floats[_ORG_X + i] = ox
+            rays[i, 1] = floats[_ORG_Y + i] = oy
+            rays[i, 2] = floats[_ORG_Z + i] = oz
+            rays[i, 3] = floats[_DIR_X + i] = dx
+            rays[i, 4] = floats[_DIR_Y + i] = dy
+            rays[i, 5] = floats[_DIR_Z + i] = dz
+            floats[_TFAR + i] = _FAR
+            ints[_GEOM_ID + i] = ints[_INST_ID + i] = ints[i] = _INVALID_ID
+        for i in range(size, _PACKET):
+            ints[i] = 0
+        if scene:
+            _embree.rtc_intersect16(floats.ctypes.data, scene, floats.ctypes.data + _RAYHIT_BYTES,
+                                    floats.ctypes.data + _ARGS_BYTES)
+        for i in range(size):
+            ox = rays[i, 0]
+            oy = rays[i, 1]
+            oz = rays[i, 2]
+            dx = rays[i, 3]
+            dy = rays[i, 4]
+            dz = rays[i, 5]
+            if ox != last_x or oy != last_y or oz != last_z:
+                for q in range(sphere_object.shape[0]):
+                    x = spheres[q, 0] * ox + spheres[q, 1] * oy + spheres[q, 2] * oz + spheres[q, 3] - spheres[q, 12]
+                    y = spheres[q, 4] * ox + spheres[q, 5] * oy + spheres[q, 6] * oz + spheres[q, 7] - spheres[q, 13]
+                    z = spheres[q, 8] * ox + spheres[q, 9] * oy + spheres[q, 10] * oz + spheres[q, 11] - spheres[q, 14]
+                    local[q, 0] = x
+                    local[q, 1] = y
+                    local[q, 2] = z
+                    local[q, 3] = x * x + y * y + z * z - spheres[q, 15] * spheres[q, 15]
+                last_x = ox
+                last_y = oy
+                last_z = oz
+            best = np.inf
+            best_object = kind = index = -1
+            if scene and ints[_GEOM_ID + i] != _INVALID_ID:
+                index = np.int64(ints[_PRIM_ID + i])
+                kind = 0
+                best_object = np.int64(tri_object[index])
+                denom = dx * tri_planes[index, 3] + dy * tri_planes[index, 4] + dz * tri_planes[index, 5]
+                if denom != 0.0:
+                    best = ((tri_planes[index, 0] - ox) * tri_planes[index, 3]
+                            + (tri_planes[index, 1] - oy) * tri_planes[index, 4]
+                            + (tri_planes[index, 2] - oz) * tri_planes[index, 5]) / denom
+                else:
+                    best = np.float64(floats[_TFAR + i])
+            for q in range(sphere_object.shape[0]):  # nearest positive root of a t² + 2 b t + c = 0
+                x = spheres[q, 0] * dx + spheres[q, 1] * dy + spheres[q, 2] * dz
+                y = spheres[q, 4] * dx + spheres[q, 5] * dy + spheres[q, 6] * dz
+                z = spheres[q, 8] * dx + spheres[q, 9] * dy + spheres[q, 10] * dz
+                a = x * x + y * y + z * z
+                b = local[q, 0] * x + local[q, 1] * y + local[q, 2] * z
+                disc = b * b - a * local[q, 3]
+                if disc < 0.0 or a == 0.0:
+                    continue
+                root = math.sqrt(disc)
+                h = -(b + root) if b >= 0.0 else -(b - root)  # the numerically stable pair of roots
+                if h == 0.0:
+                    continue
+                near = h / a
+                far = local[q, 3] / h
+                if near > far:
+                    near, far = far, near
+                root = near if near > 0.0 else far if far > 0.0 else np.inf
+                if root < best:
+                    best = root
+                    best_object = np.int64(sphere_object[q])
+                    kind = 1
+                    index = q
+            for q in range(plane_object.shape[0]):
+                denom = dx * planes[q, 3] + dy * planes[q, 4] + dz * planes[q, 5]
+                if denom != 0.0:
+                    root = ((planes[q, 0] - ox) * planes[q, 3] + (planes[q, 1] - oy) * planes[q, 4]
+                            + (planes[q, 2] - oz) * planes[q, 5]) / denom
+                    if 0.0 < root < best:
+                        best = root
+                        best_object = np.int64(plane_object[q])
+                        kind = 2
+                        index = q
+            j = start + i if per_ray else k
+            mask[start + i] = kind >= 0
+            if per_ray:
+                t[j] = best
+                object_id[j] = best_object
+                length = math.sqrt(dx * dx + dy * dy + dz * dz)
                 if length > 0.0:
-                    sx, sy, sz = ix / length, iy / length, iz / length
-        else:
-            gx, gy, gz = analytic_normal[i, 0], analytic_normal[i, 1], analytic_normal[i, 2]
-            sx, sy, sz = gx, gy, gz
-        Ng[j, 0], Ng[j, 1], Ng[j, 2] = gx, gy, gz
-        N[j, 0], N[j, 1], N[j, 2] = sx, sy, sz
-        material_id[j] = materials[obj[i]]
-        back_material_id[j] = back_materials[obj[i]]
-        front_facing[j] = (gx * directions[i, 0] + gy * directions[i, 1] + gz * directions[i, 2]) < 0.0
-        mask[j] = True
+                    V[j, 0] = -dx / length
+                    V[j, 1] = -dy / length
+                    V[j, 2] = -dz / length
+            if kind >= 0:
+                px = ox + best * dx
+                py = oy + best * dy
+                pz = oz + best * dz
+                if kind == 0:
+                    gx = tri_planes[index, 3]
+                    gy = tri_planes[index, 4]
+                    gz = tri_planes[index, 5]
+                    x, y, z = gx, gy, gz
+                    if tri_smooth[index]:
+                        u = np.float64(floats[_U + i])
+                        v = np.float64(floats[_V + i])
+                        w = 1.0 - u - v
+                        a = tri_faces[index, 0]
+                        b = tri_faces[index, 1]
+                        c = tri_faces[index, 2]
+                        nx = w * tri_normals[a, 0] + u * tri_normals[b, 0] + v * tri_normals[c, 0]
+                        ny = w * tri_normals[a, 1] + u * tri_normals[b, 1] + v * tri_normals[c, 1]
+                        nz = w * tri_normals[a, 2] + u * tri_normals[b, 2] + v * tri_normals[c, 2]
+                        length = math.sqrt(nx * nx + ny * ny + nz * nz)
+                        if length > 0.0:
+                            x = nx / length
+                            y = ny / length
+                            z = nz / length
+                elif kind == 1:
+                    radius = spheres[index, 15]
+                    x = (spheres[index, 0] * px + spheres[index, 1] * py + spheres[index, 2] * pz + spheres[index, 3]
+                         - spheres[index, 12]) / radius
+                    y = (spheres[index, 4] * px + spheres[index, 5] * py + spheres[index, 6] * pz + spheres[index, 7]
+                         - spheres[index, 13]) / radius
+                    z = (spheres[index, 8] * px + spheres[index, 9] * py + spheres[index, 10] * pz
+                         + spheres[index, 11] - spheres[index, 14]) / radius
+                    nx = spheres[index, 16] * x + spheres[index, 17] * y + spheres[index, 18] * z
+                    ny = spheres[index, 19] * x + spheres[index, 20] * y + spheres[index, 21] * z
+                    nz = spheres[index, 22] * x + spheres[index, 23] * y + spheres[index, 24] * z
+                    length = math.sqrt(nx * nx + ny * ny + nz * nz)
+                    x = gx = nx / length
+                    y = gy = ny / length
+                    z = gz = nz / length
+                else:
+                    x = gx = planes[index, 3]
+                    y = gy = planes[index, 4]
+                    z = gz = planes[index, 5]
+                P[j, 0] = px
+                P[j, 1] = py
+                P[j, 2] = pz
+                N[j, 0] = x
+                N[j, 1] = y
+                N[j, 2] = z
+                if per_ray:
+                    Ng[j, 0] = gx
+                    Ng[j, 1] = gy
+                    Ng[j, 2] = gz
+                object_id[j] = best_object
+                front_facing[j] = gx * dx + gy * dy + gz * dz < 0.0
+                k += 1
+                covered += 1
+            sample += 1
+            if sample == per_pixel and alpha.shape[0]:
+                alpha[pixel] = covered / per_pixel
+                pixel += 1
+                sample = covered = 0
+    return k
 
 
 # --------------------------------------------------------------------------------------
 # Tracer
 
+_NO_CAMERA = (np.zeros((4, 4)), 0.0, 0.0, False)
+"""`_trace`'s camera for given rays (unused)."""
+_NO_RAYS = np.zeros((0, 3))
+"""`_trace`'s origins and directions for camera rays."""
+_NO_ALPHA, _NO_T, _NO_VECTORS = np.zeros(0, np.float32), np.zeros(0), np.zeros((0, 3), np.float32)
+"""`_trace`'s outputs that a use does not write: alpha for given rays, t, Ng and V for the frame."""
+
 
 class Tracer:
-    """Objects prepared for tracing: one Embree BVH plus packed analytic objects.
+    """Objects prepared for tracing: one Embree BVH of the triangles plus packed analytic objects.
 
-    Build once, trace many ray batches. Not safe to share between processes.
+    Build once, trace many ray batches, from any number of threads at once. Not safe to share between
+    processes.
 
     Parameters
     ----------
@@ -293,32 +409,37 @@ class Tracer:
         self._back_materials = np.array(
             [o.back_material_id for o in objects] or [0], dtype=np.int32
         )
-        self._object_ids = np.arange(max(1, len(objects)), dtype=np.int32)
-        self._pack_analytic()
-        self._pack_triangles()
+        self._analytic = self._pack_analytic()
+        self._triangles, self._scene = self._pack_triangles()
 
-    def _pack_analytic(self) -> None:
+    def _pack_analytic(self) -> tuple[np.ndarray, ...]:
+        """The spheres' and infinite planes' arrays, as `_trace` reads them.
+
+        ``spheres`` (k, 25) float64: object_from_world (3 × 4, row by row), centre, radius and the normal
+        matrix (3 × 3, row by row) of each; their object ids (k,) int32; ``planes`` (p, 6) float64: a world point
+        and the unit world normal of each; their object ids (p,) int32.
+        """
         spheres = [(i, o) for i, o in enumerate(self.objects) if isinstance(o, Sphere)]
-        planes = [
-            (i, o) for i, o in enumerate(self.objects) if isinstance(o, Plane) and o.size is None
-        ]
-        self._sph_m = np.array([o.transform.object_from_world[:3] for _, o in spheres]).reshape(-1, 3, 4)
-        self._sph_centre = np.array([o.center for _, o in spheres], dtype=np.float64).reshape(-1, 3)
-        self._sph_radius = np.array([o.radius for _, o in spheres], dtype=np.float64)
-        self._sph_normal_matrix = np.array(
-            [o.transform.normal_matrix for _, o in spheres]
-        ).reshape(-1, 3, 3)
-        self._sph_object = np.array([i for i, _ in spheres], dtype=np.int32)
-        points, normals = [], []
+        planes = [(i, o) for i, o in enumerate(self.objects) if isinstance(o, Plane) and o.size is None]
+        sphere_rows = [np.concatenate([o.transform.object_from_world[:3].ravel(), o.center, [o.radius],
+                                       o.transform.normal_matrix.ravel()]) for _, o in spheres]
+        plane_rows = []
         for _, o in planes:
-            points.append((o.transform.matrix @ np.append(o.point, 1.0))[:3])
             normal = o.transform.normal_matrix @ np.asarray(o.normal)
-            normals.append(normal / np.linalg.norm(normal))
-        self._pln_point = np.array(points, dtype=np.float64).reshape(-1, 3)
-        self._pln_normal = np.array(normals, dtype=np.float64).reshape(-1, 3)
-        self._pln_object = np.array([i for i, _ in planes], dtype=np.int32)
+            plane_rows.append(np.concatenate([(o.transform.matrix @ np.append(o.point, 1.0))[:3],
+                                              normal / np.linalg.norm(normal)]))
+        return (np.array(sphere_rows, dtype=np.float64).reshape(-1, 25),
+                np.array([i for i, _ in spheres], dtype=np.int32),
+                np.array(plane_rows, dtype=np.float64).reshape(-1, 6),
+                np.array([i for i, _ in planes], dtype=np.int32))
 
-    def _pack_triangles(self) -> None:
+    def _pack_triangles(self) -> tuple[tuple[np.ndarray, ...], _embree.TriangleScene | None]:
+        """The triangles' arrays, as `_trace` reads them, and their Embree scene (None without triangles).
+
+        ``planes`` (F, 6) float64: each triangle's first world vertex and unit world face normal; its object id
+        (F,) int32, vertex indices (F, 3) int32, the unit world vertex normals (V, 3) float64 and each
+        triangle's smooth flag (F,) bool.
+        """
         vertices, faces, normals, geometric, smooth, owner = [], [], [], [], [], []
         offset = 0
         for index, obj in enumerate(self.objects):
@@ -334,65 +455,40 @@ class Tracer:
             smooth.append(np.full(len(f), is_smooth))
             owner.append(np.full(len(f), index, dtype=np.int32))
             offset += len(v)
-        if faces:
-            self._tri_vertices = np.concatenate(vertices)
-            self._tri_faces = np.ascontiguousarray(np.concatenate(faces), dtype=np.int32)
-            self._tri_normals = np.concatenate(normals)
-            self._tri_ng = np.concatenate(geometric)
-            self._tri_smooth = np.concatenate(smooth)
-            self._tri_object = np.concatenate(owner)
-        else:
-            self._tri_vertices = np.zeros((0, 3))
-            self._tri_faces = np.zeros((0, 3), dtype=np.int32)
-            self._tri_normals = np.zeros((0, 3))
-            self._tri_ng = np.zeros((0, 3))
-            self._tri_smooth = np.zeros(0, dtype=bool)
-            self._tri_object = np.zeros(0, dtype=np.int32)
-        self._tri_v0 = np.ascontiguousarray(self._tri_vertices[self._tri_faces[:, 0]])
-        self._scene = None
-        if len(self._tri_faces):
-            from embreex import rtcore_scene
-            from embreex.mesh_construction import TriangleMesh
-
-            self._scene = rtcore_scene.EmbreeScene()
-            TriangleMesh(self._scene, self._tri_vertices.astype(np.float32), self._tri_faces)
+        if not faces:
+            return (np.zeros((0, 6)), np.zeros(0, np.int32), np.zeros((0, 3), np.int32), np.zeros((0, 3)),
+                    np.zeros(0, bool)), None
+        world = np.concatenate(vertices)
+        indices = np.ascontiguousarray(np.concatenate(faces), dtype=np.int32)
+        planes = np.concatenate([world[indices[:, 0]], np.concatenate(geometric)], axis=1)
+        packed = (planes, np.concatenate(owner), indices, np.concatenate(normals), np.concatenate(smooth))
+        return packed, _embree.TriangleScene(world, indices)
 
     @property
     def triangle_count(self) -> int:
         """Number of triangles in the Embree BVH."""
-        return len(self._tri_faces)
+        return len(self._triangles[1])
 
-    def _embree(self, origins32: np.ndarray, directions32: np.ndarray):
-        """Embree nearest hits of (n, 3) contiguous float32 rays: ``(prim, t, u, v)`` per ray, int32 / float32.
+    @property
+    def _handle(self) -> int:
+        """The Embree scene for the kernels (0: none).
 
-        One call: embreex holds the GIL, so threads around it would only add copies.
+        Raises
+        ------
+        ValueError
+            If the Tracer is closed.
         """
-        n = len(origins32)
-        if self._scene is None or n == 0:
-            zeros = np.zeros(n, dtype=np.float32)
-            return np.full(n, -1, dtype=np.int32), np.full(n, np.inf, np.float32), zeros, zeros
-        result = self._scene.run(origins32, directions32, output=1)
-        return result["primID"], result["tfar"], result["u"], result["v"]
+        if self._scene is None:
+            if self.triangle_count:
+                raise ValueError("this Tracer is closed")
+            return 0
+        return self._scene.handle
 
-    def _nearest(self, o: np.ndarray, d: np.ndarray, o32: np.ndarray, d32: np.ndarray):
-        """`_fill`'s first 13 arguments: the rays, and the nearest hit of each (``t``, object, kind ...).
-
-        ``o``, ``d`` are (n, 3) contiguous float64 rays, ``o32``, ``d32`` the same as float32 for Embree.
-        """
-        n = len(o)
-        prim, tri_t, bary_u, bary_v = self._embree(o32, d32)
-        t = np.empty(n)
-        obj = np.empty(n, dtype=np.int32)
-        kind = np.empty(n, dtype=np.int8)
-        analytic_normal = np.empty((n, 3))
-        _resolve(
-            o, d, prim, tri_t, self._tri_v0, self._tri_ng, self._tri_object,
-            self._sph_m, self._sph_centre, self._sph_radius, self._sph_normal_matrix,
-            self._sph_object, self._pln_point, self._pln_normal, self._pln_object,
-            t, obj, kind, analytic_normal,
-        )
-        return (o, d, t, obj, kind, analytic_normal, prim, bary_u, bary_v,
-                self._tri_ng, self._tri_faces, self._tri_normals, self._tri_smooth)
+    def close(self) -> None:
+        """Release the Embree scene now rather than when the Tracer is collected; tracing raises after."""
+        if self._scene is not None:
+            self._scene.close()
+            self._scene = None
 
     def trace(self, origins, directions) -> GBuffer:
         """Nearest hit of each ray; see :func:`trace`."""
@@ -403,57 +499,72 @@ class Tracer:
                 f"origins and directions must both have shape (..., 3), got "
                 f"{origins.shape} and {directions.shape}"
             )
-        shape = origins.shape[:-1]
         o = np.ascontiguousarray(origins.reshape(-1, 3))
         d = np.ascontiguousarray(directions.reshape(-1, 3))
-        n = len(o)
-        nearest = self._nearest(o, d, o.astype(np.float32), d.astype(np.float32))
-        t, obj = nearest[2], nearest[3]
-        P = np.zeros((n, 3))
-        N = np.zeros((n, 3))
-        Ng = np.zeros((n, 3))
-        material_id = np.empty(n, dtype=np.int32)
-        back_material_id = np.empty(n, dtype=np.int32)
+        return self._gbuffer(_NO_CAMERA, (0, 1, 1, 0, 0), o, d, origins.shape[:-1])
+
+    def trace_camera(self, camera: Camera, width: int, height: int, samples: int, top: int, rows: int) -> GBuffer:
+        """The `GBuffer` of the primary rays of rows ``top … top + rows − 1``, shape (rows, width, n²).
+
+        The rays are those of `camera.generate_rays` (the same float64 formula), generated in compiled code.
+
+        Parameters
+        ----------
+        camera, width, height, samples
+            The camera, the picture size in pixels and n of its n × n samples per pixel.
+        top, rows
+            The band: its first row and its number of rows.
+        """
+        return self._gbuffer(ray_frame(camera), (width, height, samples, top, rows), _NO_RAYS, _NO_RAYS,
+                             (rows, width, samples * samples))
+
+    def _gbuffer(self, camera, band, origins: np.ndarray, directions: np.ndarray, shape: tuple[int, ...]) -> GBuffer:
+        """`_trace` into a new float64 `GBuffer` of leading shape ``shape``."""
+        n = math.prod(shape)
+        t, mask = np.empty(n), np.empty(n, dtype=bool)
+        P, N, Ng, V = (np.zeros((n, 3)) for _ in range(4))
+        object_id = np.empty(n, dtype=np.int32)
         front_facing = np.zeros(n, dtype=bool)
-        mask = np.zeros(n, dtype=bool)
-        _fill(
-            *nearest, self._materials, self._back_materials, np.arange(n, dtype=np.int64),
-            P, N, Ng, material_id, back_material_id, front_facing, mask,
-        )
+        _trace(camera, band, origins, directions, self._handle, _embree.new_packet(), self._triangles,
+               self._analytic, mask, _NO_ALPHA, P, N, object_id, front_facing, t, Ng, V)
+        hit_object = np.maximum(object_id, 0)
         return GBuffer(
             P=P.reshape(shape + (3,)),
             N=N.reshape(shape + (3,)),
             Ng=Ng.reshape(shape + (3,)),
-            V=normalised(-d).reshape(shape + (3,)),
+            V=V.reshape(shape + (3,)),
             t=t.reshape(shape),
-            material_id=material_id.reshape(shape),
-            back_material_id=back_material_id.reshape(shape),
-            object_id=obj.reshape(shape),
+            material_id=np.where(mask, self._materials[hit_object], -1).astype(np.int32).reshape(shape),
+            back_material_id=np.where(mask, self._back_materials[hit_object], -1).astype(np.int32).reshape(shape),
+            object_id=object_id.reshape(shape),
             front_facing=front_facing.reshape(shape),
             mask=mask.reshape(shape),
         )
 
-    def trace_hits(self, origins: np.ndarray, directions: np.ndarray, origins32: np.ndarray,
-                   directions32: np.ndarray) -> Hits:
-        """The hits of (n, 3) rays in the compact float32 layout `shade` reads (the frame path's trace).
+    def trace_band(self, camera: Camera, width: int, height: int, samples: int, top: int, rows: int,
+                   out: BandHits) -> int:
+        """Trace the primary rays of rows ``top … top + rows − 1`` into ``out``: the frame path.
+
+        The rays (those of `camera.generate_rays`, the same float64 formula) are generated, traced and
+        resolved in one compiled loop, without the GIL, into the compact float32 layout `shade` reads.
 
         Parameters
         ----------
-        origins, directions
-            (n, 3) contiguous float64 world-space rays (unit directions), e.g. from `rays.band_rays`.
-        origins32, directions32
-            The same rays as contiguous float32 (Embree's input).
+        camera, width, height, samples
+            The camera, the picture size in pixels and n of its n × n samples per pixel.
+        top, rows
+            The band: its first row and its number of rows.
+        out
+            The band's arrays, written: see `BandHits`.
+
+        Returns
+        -------
+        int
+            k, the number of hit rays: the rows of ``out.P`` … written.
         """
-        nearest = self._nearest(origins, directions, origins32, directions32)
-        mask = nearest[4] >= 0  # kind
-        index = np.cumsum(mask, dtype=np.int64) - 1
-        index[~mask] = -1
-        k = int(np.count_nonzero(mask))
-        P, N, Ng = (np.empty((k, 3), np.float32) for _ in range(3))
-        object_id, scratch = np.empty(k, np.int32), np.empty(k, np.int32)
-        front_facing, hit = np.empty(k, bool), np.empty(k, bool)
-        _fill(*nearest, self._object_ids, self._object_ids, index, P, N, Ng, object_id, scratch, front_facing, hit)
-        return Hits(mask, P, N, object_id, front_facing)
+        return _trace(ray_frame(camera), (width, height, samples, top, rows), _NO_RAYS, _NO_RAYS, self._handle,
+                      _embree.new_packet(), self._triangles, self._analytic, out.mask, out.alpha, out.P, out.N,
+                      out.object_id, out.front_facing, _NO_T, _NO_VECTORS, _NO_VECTORS)
 
 
 def trace(objects: Sequence[SceneObject] | Tracer, origins, directions) -> GBuffer:
