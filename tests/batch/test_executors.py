@@ -60,6 +60,29 @@ def test_worker_options_are_spelled_as_the_caller_names_them():
     check_worker_options({"workers": 0, "threads_per_worker": None, "recycle_after": 1})
 
 
+_FORKSERVER_CHECK = """
+import threading
+from multiprocessing import forkserver
+import numba.np.ufunc.parallel as parallel
+from helpers.batch_sweep import SWEEP
+from phonglab.batch import run
+
+import phonglab.batch._warm  # what the forkserver imports before it forks the workers
+assert threading.active_count() == 1 and not parallel._is_initialized  # no thread: forking stays safe
+for options in ({"dry_run": True}, {"workers": 0}):
+    run(SWEEP, OUTDIR, **options)
+    assert forkserver._forkserver._forkserver_pid is None, options  # nothing to start a forkserver for
+print("ok")
+"""
+
+
+def test_the_forkserver_preparation_starts_no_thread_and_no_forkserver_starts_without_local_workers(tmp_path):
+    tests = Path(__file__).resolve().parents[1]
+    script = _FORKSERVER_CHECK.replace("OUTDIR", repr(str(tmp_path / "out")))
+    finished = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tests)
+    assert finished.stdout.strip() == "ok", finished.stderr
+
+
 def _dask_run(tmp_path: Path, processes: bool, workers: int) -> Path:
     distributed = pytest.importorskip("distributed")
     outdir = tmp_path / f"dask-{processes}"

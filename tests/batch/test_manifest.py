@@ -39,6 +39,39 @@ class TestManifest:
     def test_a_missing_manifest_has_no_records(self, tmp_path):
         assert Manifest(tmp_path / MANIFEST_NAME).records() == []
 
+    def test_a_line_not_made_durable_is_handed_to_the_os_at_once_and_synced_on_closing(self, tmp_path,
+                                                                                      monkeypatch):
+        path = tmp_path / MANIFEST_NAME
+        synced = _count_syncs(monkeypatch)
+        with Manifest(path) as m:
+            m.append({"record": "job", "id": "a"}, durable=False)
+            assert [r["id"] for r in Manifest(path).records()] == ["a"] and synced == []
+            m.append({"record": "job", "id": "b"})
+            assert synced == [2]
+        assert synced == [2, 2]
+
+
+def _count_syncs(monkeypatch) -> list[int]:
+    """Patch `Manifest` to list, at each fsync of the manifest, how many lines the file holds then."""
+    synced: list[int] = []
+    real = Manifest._sync
+
+    def counting(self):
+        real(self)
+        synced.append(self.path.read_bytes().count(b"\n"))
+
+    monkeypatch.setattr(Manifest, "_sync", counting)
+    return synced
+
+
+def test_a_render_groups_records_are_fsynced_together_after_its_last_job(reference, tmp_path, monkeypatch):
+    synced = _count_syncs(monkeypatch)
+    assert run(SWEEP, tmp_path / "shared", workers=0).exit_code == 0  # one group: the run record, 8 jobs
+    assert synced == [1, 9, 9]  # the run record, the group after its last job, and on closing
+    synced.clear()
+    assert run(SWEEP, tmp_path / "alone", workers=0, reuse=False).exit_code == 0  # 8 groups of one job
+    assert synced == [1, 2, 3, 4, 5, 6, 7, 8, 9, 9]
+
 
 def test_resume_skips_verified_outputs_and_redoes_the_rest(reference, tmp_path):
     outdir = tmp_path / "out"

@@ -41,7 +41,7 @@ from .jobs import Job
 from .manifest import OUTPUT_KINDS
 
 __all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Group", "Outcomes", "check_worker_options", "choose_executor",
-           "one_line", "render_group", "render_job", "usable_cores"]
+           "one_line", "render_group", "render_job", "start_local_workers", "usable_cores"]
 
 Group = tuple[Job, ...]
 """A render group: jobs with one `Job.trace_key` (or one job alone), in batch order; the first one's trace
@@ -291,8 +291,8 @@ def _running(pid: int) -> bool:
 def _mp_context(name: str | None):
     """The worker start method.
 
-    Forkserver where the platform has it (the forkserver imports phonglab once), else spawn; never fork,
-    which the compiled kernels' thread pools do not survive.
+    Forkserver where the platform has it (the forkserver imports phonglab and prepares numba once,
+    `phonglab.batch._warm`), else spawn; never fork, which the compiled kernels' thread pools do not survive.
     """
     if name is None:
         name = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
@@ -300,8 +300,26 @@ def _mp_context(name: str | None):
         raise ValueError("the fork start method is not supported (use forkserver or spawn)")
     context = multiprocessing.get_context(name)
     if name == "forkserver":
-        context.set_forkserver_preload(["phonglab.batch", "phonglab.render", "phonglab.output"])
+        context.set_forkserver_preload(["phonglab.batch", "phonglab.batch._warm"])
     return context
+
+
+def start_local_workers(start_method: str | None) -> None:
+    """Start the forkserver of the local workers now, so that it prepares itself while this process goes on.
+
+    (The batch starts it before reading the jobs file: the forkserver's imports and numba's preparation,
+    about 1 s, then run beside the validation of every job on a second core.) Does nothing for the spawn
+    start method.
+
+    Raises
+    ------
+    ValueError
+        For the fork start method (`_mp_context`).
+    """
+    if _mp_context(start_method).get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def _local_pool(groups: Sequence[Group], workers: int, threads: int, recycle_after: int | None,

@@ -1,6 +1,7 @@
 """The batch manifest, ``OUTDIR/manifest.jsonl``, and the check that a job's outputs are what it recorded.
 
-The manifest gets one JSON line per finished job (flushed and fsynced): the job's index, id, name, scene,
+The manifest gets one JSON line per finished job (flushed at once; fsynced once per render group, see
+`Manifest.append`): the job's index, id, name, scene,
 overrides, sweep values, status, error, output files with their SHA-256, timings, worker, ``reused_trace``
 (the job whose traced G-buffer it shaded, for a job that shared one; else null) and ``reused_render`` (the job
 whose render made its files, for a job that shared one; else null). A job is *done*
@@ -32,7 +33,7 @@ OUTPUT_KINDS = ("exr", "png")
 
 
 class Manifest:
-    """``OUTDIR/manifest.jsonl``: one JSON object per line, appended, each line flushed and fsynced.
+    """``OUTDIR/manifest.jsonl``: one JSON object per line, appended, each line flushed (and fsynced when asked).
 
     Reading skips lines that are not complete JSON objects (a crash can cut the last line short, a corrupted
     file can hold anything, arrays nested too deeply for the parser included); opening
@@ -77,6 +78,7 @@ class Manifest:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
+        self._sync()
         self._open().close()
         self._stream = None
 
@@ -97,11 +99,20 @@ class Manifest:
         stream.seek(0, os.SEEK_END)
         self._sync()
 
-    def append(self, record: Mapping[str, Any]) -> None:
-        """Write one record as a line and make it durable."""
+    def append(self, record: Mapping[str, Any], durable: bool = True) -> None:
+        """Write one record as a line, handed to the OS at once; with ``durable``, fsync it and those before it.
+
+        A line handed to the OS survives the end of this process, a SIGKILL included; one not yet fsynced can
+        be lost to a power cut or an OS crash, and its job is then rendered again (a job counts as done only
+        by a record whose files are there with its hashes, `verified`, so a lost line never makes a job done).
+        The batch makes a render group's records durable together, after its last job (and on closing).
+        """
         line = json.dumps(record, sort_keys=True, ensure_ascii=False, allow_nan=False, default=str)
-        self._open().write((line + "\n").encode("utf-8"))
-        self._sync()
+        stream = self._open()
+        stream.write((line + "\n").encode("utf-8"))
+        stream.flush()
+        if durable:
+            self._sync()
 
     def _sync(self) -> None:
         stream = self._open()

@@ -23,7 +23,14 @@ from typing import Any
 
 from .. import __version__
 from ..io.atomic import atomic_files
-from .executors import DEFAULT_RECYCLE_AFTER, Group, check_worker_options, choose_executor, one_line
+from .executors import (
+    DEFAULT_RECYCLE_AFTER,
+    Group,
+    check_worker_options,
+    choose_executor,
+    one_line,
+    start_local_workers,
+)
 from .jobs import Job, load_jobs
 from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, verified
 
@@ -231,6 +238,8 @@ def run(
     """
     check_worker_options({"workers": workers, "threads_per_worker": threads_per_worker,
                           "recycle_after": recycle_after})
+    if not dry_run and workers != 0 and scheduler is None and client is None:
+        start_local_workers(start_method)  # it prepares itself while the jobs are read and planned
     job_list = list(jobs) if isinstance(jobs, list) else load_jobs(jobs, base_folder=base_folder)
     outdir = Path(outdir)
     manifest = Manifest(outdir / MANIFEST_NAME)
@@ -253,9 +262,10 @@ def run(
                                                                for group in groups),
                          "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
         started = time.time()
+        last_of_group = {group[-1].name for group in groups}
         for done, (job, outcome) in enumerate(outcomes, start=1):
             record = _record(job, outcome, outdir, started)
-            manifest.append(record)
+            manifest.append(record, durable=job.name in last_of_group)  # a group's records fsynced together
             records[job.name] = record
             if progress is not None:
                 progress(done, len(to_run), record)
