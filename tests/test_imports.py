@@ -16,9 +16,9 @@ HEAVY = ("numba", "colour", "PyOpenColorIO", "trimesh", "embreex")
 TEAPOT = Path(__file__).resolve().parents[1] / "src" / "phonglab" / "data" / "meshes" / "teapot.obj"
 
 
-def heavy_modules_after(code: str) -> set[str]:
-    """The modules of `HEAVY` that ``code`` leaves imported in a fresh interpreter."""
-    report = f"import json, sys; print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+def heavy_modules_after(code: str, heavy: tuple[str, ...] = HEAVY) -> set[str]:
+    """The modules of ``heavy`` that ``code`` leaves imported in a fresh interpreter."""
+    report = f"import json, sys; print(json.dumps([m for m in {heavy!r} if m in sys.modules]))"
     result = subprocess.run([sys.executable, "-c", f"{code}\n{report}"], capture_output=True, text=True,
                             check=True, timeout=300)
     return set(json.loads(result.stdout.splitlines()[-1]))
@@ -81,3 +81,30 @@ def test_a_spectral_scene_loads_colour_science_when_it_is_read():
     code = ("from phonglab.scene.load import DEFAULT_SCENE, load_scene\n"
             "load_scene(DEFAULT_SCENE, {('render', 'mode'): 'spectral'})")
     assert "colour" in heavy_modules_after(code)
+
+
+COMMAND_LINE_HEAVY = (*HEAVY, "numpy", "OpenEXR", "png", "phonglab.batch")
+"""What building the command line's parser must not import: every command would pay for it."""
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["batch", "--help"], ["render", "--help"]])
+def test_the_command_line_parser_and_version_load_no_numpy(argv):
+    code = ("import contextlib, io\nfrom phonglab.cli import main\n"
+            "with contextlib.suppress(SystemExit), contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    main({argv!r})")
+    assert heavy_modules_after(code, COMMAND_LINE_HEAVY) == set()
+
+
+def test_rendering_the_default_scene_loads_no_colour_science_ocio_or_trimesh(tmp_path):
+    code = ("from phonglab.cli import main\n"
+            f"assert main(['render', '--width', '8', '--height', '6', '-o', {str(tmp_path)!r}, '-q']) == 0")
+    loaded = heavy_modules_after(code, (*HEAVY, "colour_hdri"))
+    assert loaded <= {"numba", "embreex"} and "numba" in loaded
+
+
+def test_redisplaying_an_exr_loads_no_renderer(tmp_path):
+    """``phonglab display`` makes a PNG from an EXR: numpy, OpenEXR and the display path, not numba."""
+    code = ("import numpy as np\nfrom phonglab.cli import main\nfrom phonglab.io.exr import write_exr\n"
+            f"write_exr({str(tmp_path / 'a.exr')!r}, np.full((2, 3, 3), 0.5, np.float32))\n"
+            f"assert main(['display', {str(tmp_path / 'a.exr')!r}, '-q']) == 0")
+    assert heavy_modules_after(code, (*HEAVY, "phonglab.render")) == set()

@@ -28,6 +28,7 @@ import warnings
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import OpenEXR
@@ -42,9 +43,11 @@ from .io.atomic import atomic_files
 from .io.exr import write_exr
 from .io.png import DISPLAY_TAGS, encode_png, write_png_bytes
 from .metadata import display_metadata, metadata, metadata_of
-from .render import AOV_LAYERS, RenderResult
 from .scene.load import OutputSettings, Scene
 from .spaces import WorkingSpace, working_space
+
+if TYPE_CHECKING:  # the renderer (numba) loads with the first render, not for re-displaying an EXR
+    from .render import RenderResult
 
 __all__ = ["DATA_LAYERS", "Radiance", "display_png", "output_paths", "png_bytes", "png_tag", "provenance",
            "read_radiance", "write_display", "write_outputs"]
@@ -85,6 +88,8 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
 
     Returns the two paths. ``outdir`` is created if needed.
     """
+    from .render import AOV_LAYERS  # loaded already: ``result`` is a render's
+
     outdir = Path(outdir)
     exr_path, png_path = output_paths(scene, outdir)
     attributes = provenance(scene)

@@ -340,6 +340,42 @@ class TestEncoderAndTags:
         assert np.array_equal(_decode_rgb(data), codes)
         assert np.array_equal(read_png(path)[0], codes)
 
+    def test_each_row_gets_the_first_filter_of_least_signed_byte_sum(self, tmp_path, bits):
+        """libpng's heuristic, recomputed from the spec for every row, across several of the encoder's blocks."""
+        rng = np.random.default_rng(5)
+        smooth = quantize(display_clip(_smooth_image(30, 3000)), bits)
+        noise = rng.integers(0, 2**bits, (12, 3000, 3)).astype(smooth.dtype)
+        codes = np.concatenate([smooth, noise, smooth[::-1]])
+        data = write_png(tmp_path / "a.png", codes).read_bytes()
+        raw = np.frombuffer(zlib.decompress(b"".join(p for k, p in _chunks(data) if k == b"IDAT")), np.uint8)
+        bpp = 3 * bits // 8
+        rows = np.ascontiguousarray(codes.astype(">u2" if bits == 16 else np.uint8)).view(np.uint8)
+        rows = rows.reshape(codes.shape[0], -1).astype(np.int64)
+        kinds = raw.reshape(codes.shape[0], -1)[:, 0]
+        previous = np.zeros_like(rows[0])
+        for row, kind in zip(rows, kinds, strict=True):
+            left = np.concatenate([np.zeros(bpp, np.int64), row[:-bpp]])
+            upper_left = np.concatenate([np.zeros(bpp, np.int64), previous[:-bpp]])
+            estimate = left + previous - upper_left
+            pa, pb, pc = (np.abs(estimate - v) for v in (left, previous, upper_left))
+            paeth = np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, previous, upper_left))
+            predictors = (0, left, previous, (left + previous) // 2, paeth)
+            costs = [np.minimum(f, 256 - f).sum() for f in ((row - p) % 256 for p in predictors)]
+            assert kind == int(np.argmin(costs))
+            previous = row
+        assert np.array_equal(_decode_rgb(data), codes)
+
+    def test_paeth_predictor_on_every_byte_triple(self):
+        from phonglab.io.png import _paeth
+
+        values = np.arange(256, dtype=np.uint8)
+        a, b, c = (v.ravel() for v in np.meshgrid(values, values, values, indexing="ij"))
+        wide = [v.astype(np.int16) for v in (a, b, c)]
+        estimate = wide[0] + wide[1] - wide[2]
+        pa, pb, pc = (np.abs(estimate - v) for v in wide)
+        expected = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, c))
+        assert np.array_equal(_paeth(a, b, c), expected)
+
     def test_16_bit_size_close_to_libpng(self, tmp_path):
         codes = quantize(display_clip(_smooth_image(240, 320)), 16)
         ours = write_png(tmp_path / "ours.png", codes).stat().st_size

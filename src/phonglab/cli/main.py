@@ -4,27 +4,25 @@ Every command returns an `ExitCode` (the one table, `phonglab.cli.exit_codes`); 
 raises to one line on stderr and its exit code: bad input (an `InputError`, or any ValueError/TypeError) 2,
 an OS error (about the file: a full disk names the file that did not fit) 1, a limit reached that no check
 foresaw (MemoryError, RecursionError, OverflowError: named with the command's input) 1, Ctrl-C 130.
+
+Each command imports what it needs when it runs: building the parser (and ``phonglab --version``) imports
+nothing but the standard library and phonglab's light modules (no numpy, numba or colour-science).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import re
 import sys
 import time
-import tomllib
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TypeVar
+from typing import NamedTuple, TypeVar
 
 from .. import __version__
 from .._keys import format_key, parse_key, set_key
-from .._lookup import choose
 from ..errors import InputError, SceneError
-from ..metadata import metadata
 from . import batch
 from .exit_codes import ExitCode
 from .progress import Progress
@@ -177,6 +175,8 @@ def _settings(args: argparse.Namespace, section: str | None = None) -> dict[tupl
 
 def _toml_value(text: str, key: str) -> object:
     """The TOML value ``text`` (a bare word: the string), for ``--set`` ``key``."""
+    import tomllib
+
     try:
         document = tomllib.loads(f"value = {text}")
     except tomllib.TOMLDecodeError:
@@ -283,6 +283,7 @@ def _reporting_warnings(call: Callable[..., _T], *args: object) -> _T:
 
 
 def _display(args: argparse.Namespace) -> int:
+    from .._lookup import choose
     from .._validate import PLAIN_NAME
     from ..display.transforms import DISPLAYS
     from ..output import read_radiance, write_display
@@ -320,6 +321,8 @@ def _display_settings(args: argparse.Namespace, name: str):
 
 
 def _schema(args: argparse.Namespace) -> int:
+    import json
+
     from ..scene.load import json_schema
 
     print(json.dumps(json_schema(), indent=2, ensure_ascii=False))
@@ -342,7 +345,9 @@ def _display_params(args: argparse.Namespace) -> dict[str, object]:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    from .._lookup import choose
     from ..display.transforms import DISPLAYS
+    from ..metadata import metadata
     from ..reports.clamp import read_render, write_compare
 
     display = choose(args.display, DISPLAYS, "display", key="--display")
@@ -394,8 +399,7 @@ def _exposure(args: argparse.Namespace) -> float:
     return float(args.exposure)
 
 
-@dataclasses.dataclass(frozen=True)
-class _Command:
+class _Command(NamedTuple):
     """How a command runs and how its end is reported.
 
     Attributes
