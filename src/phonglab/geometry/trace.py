@@ -146,50 +146,47 @@ def ray_frame(camera: Camera) -> tuple[np.ndarray, float, float, bool]:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _trace(camera, band, origins, directions, scene, packet, triangles, analytic,
+def _trace(camera, band, origins, directions, scene, scratch, triangles, analytic,
            mask, alpha, P, N, object_id, front_facing, t, Ng, V):
     """Trace rays 16 at a time: Embree's nearest triangle, then the analytic objects, in float64.
 
-    The rays: with ``origins`` empty, the camera rays of a band of rows (``camera``: `ray_frame`'s; ``band``:
+    The rays: with ``origins`` None, the camera rays of a band of rows (``camera``: `ray_frame`'s; ``band``:
     width, height, n, top, rows), generated here by `camera.generate_rays`' formula, in (row, column, sample)
-    order; else ``origins``, ``directions`` (n, 3) float64.
+    order; else ``origins``, ``directions`` (n, 3) float64 (``camera`` and ``band`` unused, ``alpha`` None).
 
-    The outputs: ``mask`` for every ray, ``alpha`` (when not empty) each pixel's coverage. With ``t`` empty
-    (the frame) ``P``, ``N``, ``object_id`` and ``front_facing`` are written for the k hit rays in ray order
-    (``P``, ``N`` float32); else (a `GBuffer`) every output has a row per ray, and ``t`` (inf, object -1 where
+    The outputs: ``mask`` for every ray, ``alpha`` (camera rays) each pixel's coverage. With ``t`` None (the
+    frame) ``P``, ``N``, ``object_id`` and ``front_facing`` are written for the k hit rays in ray order (``P``,
+    ``N`` float32); else (a `GBuffer`) every output has a row per ray, and ``t`` (inf, object -1 where
     missed), ``Ng`` and ``V`` (-d / |d|, 0 for d = 0) are written too, ``P``, ``N``, ``Ng`` only where hit.
-    Returns k.
+    Returns k. The None arguments select what is compiled (numba prunes the branches they rule out).
 
-    ``scene`` is the Embree scene's handle (0: no triangles), ``packet`` `_embree.new_packet`'s,
-    ``triangles`` and ``analytic`` `Tracer`'s packed arrays. A triangle's ``t`` is recomputed in float64
-    against its plane; a sphere's object-space origin is computed once for rays that share an origin.
+    ``scene`` is the Embree scene's handle (0: no triangles), ``scratch`` `Tracer._scratch`'s, ``triangles``
+    and ``analytic`` `Tracer`'s packed arrays. A triangle's ``t`` is recomputed in float64 against its plane;
+    a sphere's object-space origin is computed once for rays that share an origin.
     """
-    frame, spread_origin, spread_direction, normalise = camera
-    width, height, n, top, rows = band
-    floats, ints = packet
+    floats, ints, rays, local, xs, ys = scratch  # local: the spheres' view of the origin (last_x, last_y, last_z)
     tri_planes, tri_object, tri_faces, tri_normals, tri_smooth = triangles
     spheres, sphere_object, planes, plane_object = analytic
-    per_pixel = n * n
-    generate = origins.shape[0] == 0
-    per_ray = t.shape[0] > 0
-    count = rows * width * per_pixel if generate else origins.shape[0]
-    rays = np.empty((_PACKET, 6))
-    local = np.empty((sphere_object.shape[0], 4))  # the spheres' view of the origin (last_x, last_y, last_z)
     last_x = last_y = last_z = np.nan
-    xs = np.empty(width * n)  # the image-plane coordinates of the band's sample columns and rows
-    for column in range(width):
-        for sx in range(n):
-            xs[column * n + sx] = (2.0 * (column + (sx + 0.5) / n) - width) / height
-    ys = np.empty(rows * n)
-    for row in range(rows):
-        for sy in range(n):
-            ys[row * n + sy] = (height - 2.0 * (top + row + (sy + 0.5) / n)) / height
-    row = 0
-    column = sx = sy = pixel = sample = covered = k = 0
+    row = column = sx = sy = pixel = sample = covered = k = 0
+    if origins is None:
+        frame, spread_origin, spread_direction, normalise = camera
+        width, height, n, top, rows = band
+        per_pixel = n * n
+        count = rows * width * per_pixel
+        for column in range(width):  # the image-plane coordinates of the band's sample columns and rows
+            for sx in range(n):
+                xs[column * n + sx] = (2.0 * (column + (sx + 0.5) / n) - width) / height
+        for row in range(rows):
+            for sy in range(n):
+                ys[row * n + sy] = (height - 2.0 * (top + row + (sy + 0.5) / n)) / height
+        row = column = sx = sy = 0
+    else:
+        count = origins.shape[0]
     for start in range(0, count, _PACKET):
-        size = min(_PACKET, count - start)
+        size = _PACKET if count - start > _PACKET else count - start
         for i in range(size):
-            if generate:
+            if origins is None:
                 x = xs[column * n + sx]
                 y = ys[row * n + sy]
                 plane = x * frame[0, 0] + y * frame[0, 1]
@@ -301,9 +298,9 @@ def _trace(camera, band, origins, directions, scene, packet, triangles, analytic
                         best_object = np.int64(plane_object[q])
                         kind = 2
                         index = q
-            j = start + i if per_ray else k
+            j = k if t is None else start + i
             mask[start + i] = kind >= 0
-            if per_ray:
+            if t is not None:
                 t[j] = best
                 object_id[j] = best_object
                 length = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -360,7 +357,7 @@ def _trace(camera, band, origins, directions, scene, packet, triangles, analytic
                 N[j, 0] = x
                 N[j, 1] = y
                 N[j, 2] = z
-                if per_ray:
+                if Ng is not None:
                     Ng[j, 0] = gx
                     Ng[j, 1] = gy
                     Ng[j, 2] = gz
@@ -368,23 +365,20 @@ def _trace(camera, band, origins, directions, scene, packet, triangles, analytic
                 front_facing[j] = gx * dx + gy * dy + gz * dz < 0.0
                 k += 1
                 covered += 1
-            sample += 1
-            if sample == per_pixel and alpha.shape[0]:
-                alpha[pixel] = covered / per_pixel
-                pixel += 1
-                sample = covered = 0
+            if alpha is not None:
+                sample += 1
+                if sample == per_pixel:
+                    alpha[pixel] = covered / per_pixel
+                    pixel += 1
+                    sample = covered = 0
     return k
 
 
 # --------------------------------------------------------------------------------------
 # Tracer
 
-_NO_CAMERA = (np.zeros((4, 4)), 0.0, 0.0, False)
-"""`_trace`'s camera for given rays (unused)."""
-_NO_RAYS = np.zeros((0, 3))
-"""`_trace`'s origins and directions for camera rays."""
-_NO_ALPHA, _NO_T, _NO_VECTORS = np.zeros(0, np.float32), np.zeros(0), np.zeros((0, 3), np.float32)
-"""`_trace`'s outputs that a use does not write: alpha for given rays, t, Ng and V for the frame."""
+_NO_CAMERA, _NO_BAND = (np.zeros((4, 4)), 0.0, 0.0, False), (0, 1, 0, 0, 0)
+"""`_trace`'s camera and band for given rays: unused, typed as `ray_frame`'s and a band's."""
 
 
 class Tracer:
@@ -490,6 +484,16 @@ class Tracer:
             self._scene.close()
             self._scene = None
 
+    def _scratch(self, band: tuple[int, int, int, int, int]) -> tuple[np.ndarray, ...]:
+        """`_trace`'s working arrays, for a ``band`` of camera rays (or `_NO_BAND`).
+
+        A packet, its rays in float64, the spheres' view of their origin, and the image-plane coordinates of
+        the band's sample columns and rows.
+        """
+        width, _, n, _, rows = band
+        return (*_embree.new_packet(), np.empty((_embree.PACKET, 6)), np.empty((len(self._analytic[1]), 4)),
+                np.empty(width * n), np.empty(rows * n))
+
     def trace(self, origins, directions) -> GBuffer:
         """Nearest hit of each ray; see :func:`trace`."""
         origins = np.asarray(origins, dtype=np.float64)
@@ -501,7 +505,7 @@ class Tracer:
             )
         o = np.ascontiguousarray(origins.reshape(-1, 3))
         d = np.ascontiguousarray(directions.reshape(-1, 3))
-        return self._gbuffer(_NO_CAMERA, (0, 1, 1, 0, 0), o, d, origins.shape[:-1])
+        return self._gbuffer(_NO_CAMERA, _NO_BAND, o, d, origins.shape[:-1])
 
     def trace_camera(self, camera: Camera, width: int, height: int, samples: int, top: int, rows: int) -> GBuffer:
         """The `GBuffer` of the primary rays of rows ``top … top + rows − 1``, shape (rows, width, n²).
@@ -515,18 +519,19 @@ class Tracer:
         top, rows
             The band: its first row and its number of rows.
         """
-        return self._gbuffer(ray_frame(camera), (width, height, samples, top, rows), _NO_RAYS, _NO_RAYS,
+        return self._gbuffer(ray_frame(camera), (width, height, samples, top, rows), None, None,
                              (rows, width, samples * samples))
 
-    def _gbuffer(self, camera, band, origins: np.ndarray, directions: np.ndarray, shape: tuple[int, ...]) -> GBuffer:
+    def _gbuffer(self, camera, band, origins: np.ndarray | None, directions: np.ndarray | None,
+                 shape: tuple[int, ...]) -> GBuffer:
         """`_trace` into a new float64 `GBuffer` of leading shape ``shape``."""
         n = math.prod(shape)
         t, mask = np.empty(n), np.empty(n, dtype=bool)
         P, N, Ng, V = (np.zeros((n, 3)) for _ in range(4))
         object_id = np.empty(n, dtype=np.int32)
         front_facing = np.zeros(n, dtype=bool)
-        _trace(camera, band, origins, directions, self._handle, _embree.new_packet(), self._triangles,
-               self._analytic, mask, _NO_ALPHA, P, N, object_id, front_facing, t, Ng, V)
+        _trace(camera, band, origins, directions, self._handle, self._scratch(band), self._triangles,
+               self._analytic, mask, None, P, N, object_id, front_facing, t, Ng, V)
         hit_object = np.maximum(object_id, 0)
         return GBuffer(
             P=P.reshape(shape + (3,)),
@@ -562,9 +567,10 @@ class Tracer:
         int
             k, the number of hit rays: the rows of ``out.P`` … written.
         """
-        return _trace(ray_frame(camera), (width, height, samples, top, rows), _NO_RAYS, _NO_RAYS, self._handle,
-                      _embree.new_packet(), self._triangles, self._analytic, out.mask, out.alpha, out.P, out.N,
-                      out.object_id, out.front_facing, _NO_T, _NO_VECTORS, _NO_VECTORS)
+        band = (width, height, samples, top, rows)
+        return _trace(ray_frame(camera), band, None, None, self._handle, self._scratch(band), self._triangles,
+                      self._analytic, out.mask, out.alpha, out.P, out.N, out.object_id, out.front_facing, None, None,
+                      None)
 
 
 def trace(objects: Sequence[SceneObject] | Tracer, origins, directions) -> GBuffer:
