@@ -10,7 +10,8 @@ A packet (`new_packet`) is one 64-byte aligned float32 array with a uint32 view 
 ``org_x org_y org_z tnear dir_x dir_y dir_z time tfar mask id flags``, then the hit's ``Ng_x Ng_y Ng_z u v
 primID geomID instID[levels] instPrimID[levels]``), with room for up to `_MAX_INSTANCE_LEVELS` instance levels
 whatever the library was built with. Rays are traced as embreex traces them: ``tnear`` 0, ``tfar`` 1e37 (hits
-need ``0 < t``), every mask bit set, in a scene built with ``RTC_SCENE_FLAG_ROBUST``.
+at ``0 ≤ t < 1e37``), every mask bit set, in a scene built with ``RTC_SCENE_FLAG_ROBUST``; packets are traced
+as coherent (``RTC_RAY_QUERY_FLAG_COHERENT``), which gives the same hits, faster, for a camera's rays.
 """
 
 from __future__ import annotations
