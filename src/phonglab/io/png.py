@@ -4,7 +4,7 @@
 :func:`phonglab.display.quantize` first) as 8- or 16-bit RGB with its own
 encoder: each row gets the PNG filter (None, Sub, Up, Average or Paeth) whose
 output has the smallest sum of absolute values (libpng's heuristic), and the
-filtered rows are deflated with zlib. The colour chunks say how the values
+filtered rows are deflated with zlib at level `ZLIB_LEVEL`. The colour chunks say how the values
 are encoded:
 
 ==============  ==========================  ============================================
