@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numba
@@ -377,6 +378,8 @@ def _trace(camera, band, origins, directions, scene, scratch, triangles, analyti
 # --------------------------------------------------------------------------------------
 # Tracer
 
+_CHUNK = 1 << 16
+"""Rays per call of `_trace` when `Tracer.trace` spreads given rays over threads."""
 _NO_CAMERA, _NO_BAND = (np.zeros((4, 4)), 0.0, 0.0, False), (0, 1, 0, 0, 0)
 """`_trace`'s camera and band for given rays: unused, typed as `ray_frame`'s and a band's."""
 
@@ -530,8 +533,18 @@ class Tracer:
         P, N, Ng, V = (np.zeros((n, 3)) for _ in range(4))
         object_id = np.empty(n, dtype=np.int32)
         front_facing = np.zeros(n, dtype=bool)
-        _trace(camera, band, origins, directions, self._handle, self._scratch(band), self._triangles,
-               self._analytic, mask, None, P, N, object_id, front_facing, t, Ng, V)
+        if origins is None:
+            _trace(camera, band, None, None, self._handle, self._scratch(band), self._triangles, self._analytic,
+                   mask, None, P, N, object_id, front_facing, t, Ng, V)
+        else:  # given rays: in chunks, on as many threads as numba's
+            def chunk(first: int) -> None:
+                rays = slice(first, first + _CHUNK)
+                _trace(camera, band, origins[rays], directions[rays], self._handle, self._scratch(band),
+                       self._triangles, self._analytic, mask[rays], None, P[rays], N[rays], object_id[rays],
+                       front_facing[rays], t[rays], Ng[rays], V[rays])
+
+            with ThreadPoolExecutor(min(numba.get_num_threads(), -(-n // _CHUNK)) or 1) as pool:
+                list(pool.map(chunk, range(0, n, _CHUNK)))
         hit_object = np.maximum(object_id, 0)
         return GBuffer(
             P=P.reshape(shape + (3,)),
