@@ -545,19 +545,12 @@ class Tracer:
 
             with ThreadPoolExecutor(min(numba.get_num_threads(), -(-n // _CHUNK)) or 1) as pool:
                 list(pool.map(chunk, range(0, n, _CHUNK)))
-        hit_object = np.maximum(object_id, 0)
-        return GBuffer(
-            P=P.reshape(shape + (3,)),
-            N=N.reshape(shape + (3,)),
-            Ng=Ng.reshape(shape + (3,)),
-            V=V.reshape(shape + (3,)),
-            t=t.reshape(shape),
-            material_id=np.where(mask, self._materials[hit_object], -1).astype(np.int32).reshape(shape),
-            back_material_id=np.where(mask, self._back_materials[hit_object], -1).astype(np.int32).reshape(shape),
-            object_id=object_id.reshape(shape),
-            front_facing=front_facing.reshape(shape),
-            mask=mask.reshape(shape),
-        )
+        material_id, back_material_id = (np.where(mask, ids[np.maximum(object_id, 0)], -1).astype(np.int32)
+                                         for ids in (self._materials, self._back_materials))
+        per_ray = {"t": t, "material_id": material_id, "back_material_id": back_material_id,
+                   "object_id": object_id, "front_facing": front_facing, "mask": mask}
+        return GBuffer(**{name: v.reshape(shape + (3,)) for name, v in (("P", P), ("N", N), ("Ng", Ng), ("V", V))},
+                       **{name: v.reshape(shape) for name, v in per_ray.items()})
 
     def trace_band(self, camera: Camera, width: int, height: int, samples: int, top: int, rows: int,
                    out: BandHits) -> int:
