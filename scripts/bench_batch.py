@@ -7,15 +7,18 @@ processes, rendering, writing the files and the manifest.
     python scripts/bench_batch.py [--jobs 24] [--size 160x90] [--repeats 3] [--workers 1 2]
 
 ``--sweep`` instead times the 12-job ``data/jobs/shininess_exposure.toml`` as a user runs it (``phonglab batch
-… -j N``, a fresh process each time, imports included) with the trace shared against ``--no-reuse``, the two
-alternating, for ``-j 1`` and ``-j 2`` (`measure_sweep`, which ``scripts/bench.py`` calls too):
+… -j N``, a fresh process each time, imports included) with the trace shared against ``--no-reuse`` (every job
+rendered alone), the two alternating, for ``-j 1`` and ``-j 2`` (`measure_sweep`, which ``scripts/bench.py``
+calls too). The processes run this checkout's phonglab (its ``src`` first on ``PYTHONPATH``); ``--baseline SRC``
+times another checkout's ``src`` (an older commit's ``git worktree``) the same way, interleaved with it:
 
-    python scripts/bench_batch.py --sweep [--repeats 5]
+    python scripts/bench_batch.py --sweep [--repeats 5] [--baseline /tmp/base/src]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -27,6 +30,8 @@ from phonglab.batch import run
 
 SWEEP = Path(__file__).resolve().parents[1] / "data" / "jobs" / "shininess_exposure.toml"
 """The 12-job sweep `measure_sweep` times: 4 shininess values × 3 exposures of the default scene at 480×270."""
+SOURCE = Path(__file__).resolve().parents[1] / "src"
+"""This checkout's package folder: what `measure_sweep`'s processes import."""
 
 
 def _jobs(count: int, width: int, height: int) -> dict:
@@ -50,11 +55,12 @@ def _time_run(jobs: dict, workers: int) -> tuple[float, int]:
     return elapsed, len(result.jobs)
 
 
-def _time_sweep(outdir: Path, workers: int, reuse: bool) -> float:
-    """Wall seconds of one ``phonglab batch`` process rendering `SWEEP` into the empty ``outdir``."""
+def _time_sweep(outdir: Path, workers: int, reuse: bool, source: Path = SOURCE) -> float:
+    """Wall seconds of one ``phonglab batch`` process (the phonglab in ``source``) rendering `SWEEP` into ``outdir``."""
     command = [sys.executable, "-m", "phonglab", "batch", str(SWEEP), "-o", str(outdir), "-j", str(workers), "-q"]
+    path = os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])])
     start = time.perf_counter()
-    subprocess.run(command + ([] if reuse else ["--no-reuse"]), check=True)
+    subprocess.run(command + ([] if reuse else ["--no-reuse"]), check=True, env=dict(os.environ, PYTHONPATH=path))
     return time.perf_counter() - start
 
 
@@ -65,23 +71,29 @@ def _time_in_process(outdir: Path, reuse: bool) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def measure_sweep(repeat: int = 5) -> dict:
+def measure_sweep(repeat: int = 5, baseline: Path | None = None) -> dict:
     """Time `SWEEP` with the trace shared and with ``--no-reuse``, ``repeat`` times each per worker count.
 
     The two alternate within each repeat (so machine noise falls on both alike), after one untimed run of each
     that fills numba's cache. Returns, per ``"j1"`` and ``"j2"`` (processes) and ``"j0"`` (`run` in this
     process, warm, with CPU seconds too): both lists of wall seconds, their medians and ``speedup``
-    (no-reuse median / reuse median); ``identical_bytes``: whether the two wrote the same files.
+    (no-reuse median / reuse median); ``identical_bytes``: whether the two wrote the same files. With
+    ``baseline`` (another checkout's ``src``), ``"j1 baseline"`` and ``"j2 baseline"`` too, its processes
+    alternating with this checkout's, and ``identical_bytes_baseline`` (its two runs' files; its pixels may
+    differ from this checkout's in the last bits where the renderer changed since).
     """
     result: dict = {"jobs": str(SWEEP.relative_to(SWEEP.parents[2])), "repeat": repeat, "runs": {},
                     "what": "wall s of one `phonglab batch SWEEP -j N` process (imports, workers, 12 EXR + PNG)"}
+    sources = {"": SOURCE, **({" baseline": baseline} if baseline is not None else {})}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as folder:
         root = Path(folder)
-        for reuse in (True, False):
-            _time_sweep(root / f"warm-{reuse}", 1, reuse)
-        shared, alone = ({p.name: p.read_bytes() for p in (root / f"warm-{r}").iterdir() if p.suffix != ".jsonl"}
-                         for r in (True, False))
-        result["identical_bytes"] = shared == alone and len(shared) == 24
+        for label, source in sources.items():
+            written = []
+            for reuse in (True, False):
+                warm = root / f"warm{label.strip()}-{reuse}"
+                _time_sweep(warm, 1, reuse, source)
+                written.append({p.name: p.read_bytes() for p in warm.iterdir() if p.suffix != ".jsonl"})
+            result[f"identical_bytes{label.replace(' ', '_')}"] = written[0] == written[1] and len(written[0]) == 24
         in_process: dict[bool, list[tuple[float, float]]] = {True: [], False: []}
         for i in range(repeat):
             for reuse in (True, False):
@@ -89,11 +101,14 @@ def measure_sweep(repeat: int = 5) -> dict:
         result["runs"]["j0"] = _row({r: [w for w, _ in in_process[r]] for r in in_process})
         result["runs"]["j0"]["cpu"] = _row({r: [c for _, c in in_process[r]] for r in in_process})
         for workers in (1, 2):
-            times: dict[bool, list[float]] = {True: [], False: []}
+            times: dict[str, dict[bool, list[float]]] = {label: {True: [], False: []} for label in sources}
             for i in range(repeat):
-                for reuse in (True, False):
-                    times[reuse].append(_time_sweep(root / f"j{workers}-{reuse}-{i}", workers, reuse))
-            result["runs"][f"j{workers}"] = _row(times)
+                for label, source in sources.items():
+                    for reuse in (True, False):
+                        outdir = root / f"j{workers}{label.strip()}-{reuse}-{i}"
+                        times[label][reuse].append(_time_sweep(outdir, workers, reuse, source))
+            for label in sources:
+                result["runs"][f"j{workers}{label}"] = _row(times[label])
     return result
 
 
@@ -104,11 +119,12 @@ def _row(times: dict[bool, list[float]]) -> dict:
 
 
 def _print_sweep(result: dict) -> None:
+    baseline = f" (baseline: {result['identical_bytes_baseline']})" if "identical_bytes_baseline" in result else ""
     print(f"{result['jobs']}: {result['what']}, median of {result['repeat']}; "
-          f"identical bytes: {result['identical_bytes']}")
+          f"identical bytes: {result['identical_bytes']}{baseline}")
     for name, row in result["runs"].items():
         runs = " ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(row["reuse_s"], row["no_reuse_s"], strict=True))
-        print(f"-{name[0]} {name[1:]}: reuse {row['reuse_median_s']:.2f} s, "
+        print(f"-{name[0]} {name[1:]:<10}: reuse {row['reuse_median_s']:.2f} s, "
               f"--no-reuse {row['no_reuse_median_s']:.2f} s → {row['speedup']:.2f}× faster  (reuse/no-reuse: {runs})")
         if "cpu" in row:
             cpu = row["cpu"]
@@ -123,9 +139,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="runs per worker count (the median is shown)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to compare")
     parser.add_argument("--sweep", action="store_true", help="time the 12-job sweep against --no-reuse instead")
+    parser.add_argument("--baseline", type=Path, metavar="SRC",
+                        help="with --sweep: also time the phonglab in this src folder (another checkout's)")
     args = parser.parse_args()
     if args.sweep:
-        _print_sweep(measure_sweep(args.repeats))
+        _print_sweep(measure_sweep(args.repeats, args.baseline))
         return
     width, height = (int(v) for v in args.size.lower().split("x"))
     jobs = _jobs(args.jobs, width, height)
