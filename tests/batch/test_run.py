@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import sys
 import tempfile
 from pathlib import Path
 
@@ -199,3 +200,23 @@ def test_a_job_whose_png_cannot_be_written_keeps_no_exr_either(tmp_path, monkeyp
     assert result.exit_code == ExitCode.FAILURE
     assert "No space left on device" in job_records(outdir)[-1]["error"]
     assert sorted(p.name for p in outdir.iterdir()) == ["manifest.jsonl"]
+
+
+def test_a_groups_files_are_written_several_jobs_at_once_and_recorded_in_batch_order(reference, tmp_path,
+                                                                                     monkeypatch):
+    import threading
+
+    run_module = sys.modules["phonglab.batch.run"]
+    writers = []
+    real = run_module._write_files
+
+    def recording(*args):
+        writers.append(threading.current_thread().name)
+        return real(*args)
+
+    monkeypatch.setattr(run_module, "_write_files", recording)
+    outdir = tmp_path / "out"
+    assert run(SWEEP, outdir, workers=0).exit_code == 0  # one group of 8 jobs
+    assert len(writers) == 8 and len(set(writers)) > 1 and all(n.startswith("phonglab-batch-write") for n in writers)
+    assert [r["index"] for r in job_records(outdir)] == list(range(8))
+    assert outputs(outdir) == reference

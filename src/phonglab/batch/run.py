@@ -17,7 +17,8 @@ import errno
 import hashlib
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence, Set
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +39,9 @@ __all__ = ["BatchResult", "ProgressCallback", "render_groups", "run"]
 
 ProgressCallback = Callable[[int, int, dict[str, Any]], None]
 """A progress callback: ``progress(finished, to_run, record)`` after each job a run renders."""
+
+_WRITERS = 4
+"""Jobs of a render group whose files the batch process writes at once."""
 
 
 @dataclasses.dataclass
@@ -263,10 +267,41 @@ def run(
                          "executor": executor, "retry_failed": retry_failed, "overwrite": overwrite})
         started = time.time()
         last_of_group = {group[-1].name for group in groups}
-        for done, (job, outcome) in enumerate(outcomes, start=1):
-            record = _record(job, outcome, outdir, started)
-            manifest.append(record, durable=job.name in last_of_group)  # a group's records fsynced together
-            records[job.name] = record
-            if progress is not None:
-                progress(done, len(to_run), record)
+        done = 0
+        for finished in _group_outcomes(outcomes, last_of_group):
+            for record in _write_group(finished, outdir, started):
+                done += 1
+                manifest.append(record, durable=record["name"] in last_of_group)  # a group's records together
+                records[record["name"]] = record
+                if progress is not None:
+                    progress(done, len(to_run), record)
     return result
+
+
+def _group_outcomes(outcomes: Iterator[tuple[Job, dict[str, Any]]],
+                    last_of_group: Set[str]) -> Iterator[list[tuple[Job, dict[str, Any]]]]:
+    """The executor's ``(job, result)`` pairs, a render group's together (its jobs come back together anyway)."""
+    finished: list[tuple[Job, dict[str, Any]]] = []
+    for job, outcome in outcomes:
+        finished.append((job, outcome))
+        if job.name in last_of_group:
+            yield finished
+            finished = []
+    if finished:
+        yield finished
+
+
+def _write_group(finished: Sequence[tuple[Job, dict[str, Any]]], outdir: Path,
+                 started: float) -> list[dict[str, Any]]:
+    """Write a render group's files, a few jobs at a time, and return their records in the group's order.
+
+    Each job's two files are still written atomically, both or neither (`_record`); several jobs at once let
+    their fsyncs wait for the disk together instead of one after another.
+    """
+    def write(pair: tuple[Job, dict[str, Any]]) -> dict[str, Any]:
+        return _record(pair[0], pair[1], outdir, started)
+
+    if len(finished) == 1:
+        return [write(finished[0])]
+    with ThreadPoolExecutor(max_workers=_WRITERS, thread_name_prefix="phonglab-batch-write") as pool:
+        return list(pool.map(write, finished))
