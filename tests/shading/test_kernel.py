@@ -109,7 +109,8 @@ class TestVariantsAgainstGenericKernel:
                 error = np.abs(got - reference) / scale
                 assert np.quantile(error, 0.99) <= 1e-6
                 assert error.max() <= 1e-5
-        np.testing.assert_array_equal(new[2], old[2])
+        assert new[2][kernel.ZERO_ATTENUATION] == old[2][generic_kernel.ZERO_ATTENUATION]
+        assert new[2][kernel.REFUSED] == new[2][kernel.NON_FINITE] == 0
 
     def test_a_zero_attenuation_is_counted_as_before(self):
         rng = np.random.default_rng(SEED)
@@ -121,8 +122,7 @@ class TestVariantsAgainstGenericKernel:
         lights[1, COS_CUTOFF] = -1.0  # a cone of 180° minus rounding: the sample at the light is counted
         new = outputs(shade_kernel, arguments, np.float32)[2]
         old = outputs(generic_kernel.shade_kernel, arguments, np.float32)[2]
-        assert new[kernel.ZERO_ATTENUATION] == 2
-        np.testing.assert_array_equal(new, old)
+        assert new[kernel.ZERO_ATTENUATION] == old[generic_kernel.ZERO_ATTENUATION] == 2
 
 
 class TestLightKinds:

@@ -21,7 +21,7 @@ from numba.core.typing.templates import Signature
 from numba.extending import intrinsic, overload
 from numba.np import numpy_support
 
-__all__ = ["like", "power", "prefer_vector_width", "select"]
+__all__ = ["like", "no_inline", "power", "prefer_vector_width", "select"]
 
 _LN2 = 0.6931471805599453
 _TWO_OVER_LN2 = 2.8853900817779268
@@ -93,12 +93,28 @@ def _vector_width_intrinsic(typingctx: object, bits: types.Type) -> _Typed | Non
     return types.none(bits), codegen
 
 
+def _no_inline_intrinsic(typingctx: object) -> _Typed:
+    """Keep LLVM from inlining the function being compiled into its callers (attribute ``noinline``).
+
+    numba links a callee's code into every caller's module and optimises the result again; a large loop
+    inlined into its caller is optimised and compiled to machine code again as part of the caller, which only
+    costs compile time (a call per block of samples costs nothing at run time).
+    """
+
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+        builder.function.attributes.add("noinline")
+        return context.get_dummy_value()
+
+    return types.none(), codegen
+
+
 # numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
 # numba code sees (the builders above describe them in numba's own types).
 _bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bitcast_intrinsic(types.float32, types.int32)))
 _float_of = cast(Callable[[np.int32], np.float32], intrinsic(_bitcast_intrinsic(types.int32, types.float32)))
 select = cast(_Select, intrinsic(_select_intrinsic))
 prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
+no_inline = cast(Callable[[], None], intrinsic(_no_inline_intrinsic))
 
 
 @numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")
@@ -153,7 +169,7 @@ def power(x: float, y: float) -> float:
 
 # ``fastmath`` is passed as it always was; numba hands extra keywords to the overload template, and its stub
 # lists only ``jit_options``.
-@overload(power, inline="always", fastmath={"nsz", "arcp", "contract"})  # type: ignore[call-arg]
+@overload(power, fastmath={"nsz", "arcp", "contract"})  # type: ignore[call-arg]
 def _power_overload(x, y):  # type: ignore[no-untyped-def]  # unannotated like its implementations, see above
     """Implement `power` in numba code: the polynomial float32 version, else ``x ** y``."""
     if x == types.float32 and y == types.float32:

@@ -10,13 +10,27 @@ are 0 for light behind the surface), att_i = 1/(k_c + k_l‖p−l‖ + k_q‖p�
 directional ones) and spot_i = (s·(p−l)/‖p−l‖)^τ inside the cone, 0 outside, 1 for cut-off 180.
 
 The products R ⊙ I come in as weights (`ShadingWeights`), so RGB and spectral mode share this loop. Nothing
-here validates: `phonglab.shading.shade` checks the inputs and turns the kernel's counters into errors.
+here raises: the kernel counts the samples `phonglab.shading.shade` would refuse, the sample-light pairs
+with a zero attenuation and the non-finite results, and ``shade`` turns the counts into errors.
 
-**Variants.** `shade_kernel` compiles one variant per specular model (Phong or Blinn) and set of light kinds
-present (directional, point, spot: a spot light with cut-off 180 is a point light), on first use, and keeps
-it in numba's on-disk cache: only one specular term is computed, a point light never pays the spot factor's
-power, a directional light computes no distance, and the loops of absent light kinds are not compiled. A
-scene compiles only the variant it uses (at most 2 × 7 per dtype exist).
+**Design.** The kernel works on blocks of `_BLOCK` samples. A block's samples are read from the (n, 3)
+arrays (with unsigned indices, so that LLVM vectorises the stride-3 reads and writes with shuffles) into
+per-component rows; then, for each light, one loop of the light's kind writes its three geometric factors
+(att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ) for the block, and one loop adds them, times the weights of
+each material present in the block, into twelve rows of terms (emission, ambient, diffuse, specular × RGB);
+a last loop writes the radiance (and the AOVs). Every loop over samples has no branches and vectorises.
+
+**Variants.** `variant` compiles one kernel per specular model (Phong or Blinn) and set of light kinds present
+(directional, point, spot: a spot light with cut-off 180 is a point light), on first use, and keeps it in
+numba's on-disk cache: only one specular term is computed, a point light never pays the spot factor's power,
+a directional light computes no distance. Each kind's loop is a function of its own (`_point_loop`…), compiled
+once per process for every variant that uses it; the loops of absent light kinds are not compiled. A scene
+compiles only the variant it uses (at most 2 × 7 per dtype exist).
+
+**Threads.** The kernel is serial and releases the GIL (``nogil``): `shade_kernel` splits the blocks into
+ranges and runs them on a pool of ``numba.get_num_threads()`` Python threads (``NUMBA_NUM_THREADS`` by default),
+which compiles in about half the time of numba's ``parallel=True``. Each sample's result depends on nothing
+but its own inputs, so it is the same for any split.
 
 Scalars are annotated ``float``: numba compiles one specialisation per dtype (float32 or float64) from the
 arrays it is given, and the annotations only serve the type checker. numba's on-disk cache is keyed on this
@@ -26,16 +40,21 @@ editing those in a source checkout, touch this file (or clear its ``__pycache__`
 
 from __future__ import annotations
 
+import functools
+import math
+import os
+import threading
 from collections.abc import Callable
-from functools import cache
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
 
-from ._fastmath import like, power, prefer_vector_width, select
-from .weights import COS_CUTOFF, EXPONENT, HAS_SPOT, KC, KL, KQ, POSITIONAL, SX, SY, SZ, X, Y, Z
+from ._fastmath import like, no_inline, power, prefer_vector_width, select
+from .weights import COS_CUTOFF, EXPONENT, HAS_SPOT, KC, KL, KQ, POSITIONAL, SX, SY, SZ, X, Y, Z, coordinate_limit
 
-__all__ = ["BAD_INPUT", "FLAGS", "KINDS", "ZERO_ATTENUATION", "ZERO_NORMAL", "light_kinds", "shade_kernel",
+__all__ = ["FLAGS", "KINDS", "NON_FINITE", "REFUSED", "ZERO_ATTENUATION", "light_kinds", "shade_kernel",
            "variant"]
 
 FLAGS = ("blinn", "local_viewer", "two_sided", "separate_specular", "clamp", "write_aovs")
@@ -45,20 +64,56 @@ _BLINN, _LOCAL_VIEWER, _TWO_SIDED, _SEPARATE, _CLAMP, _WRITE_AOVS = range(len(FL
 KINDS = ("directional", "point", "spot")
 """The kinds of light a variant has loops for (`light_kinds`)."""
 
-BAD_INPUT, ZERO_NORMAL, ZERO_ATTENUATION = range(3)
-"""Indices of the counters `shade_kernel` returns (a sample with a problem is shaded black and counted)."""
+REFUSED, ZERO_ATTENUATION, NON_FINITE = range(3)
+"""Indices of the counters `shade_kernel` returns: samples that ``shade`` refuses (a point not finite or beyond
+±`coordinate_limit`, a normal not finite or whose squared length is not a normal number of the dtype),
+sample-light pairs whose attenuation's denominator is ≤ 0, and samples with a non-finite radiance (or AOV, when
+written). A sample whose point or normal is not finite, or whose normal is zero, is shaded black."""
 
 _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 """LLVM fast-math flags of the kernel (no ``nnan``/``ninf``: non-finite samples are detected, not assumed away)."""
 
 _BLOCK = 128
-"""Samples per block. The kernel copies a block into per-component arrays so the loop over samples for one
-light has no branches and vectorises."""
+"""Samples per block: the per-component rows of a block stay in the L1 cache."""
 
-_CHUNK = 32
-"""Blocks per task of the parallel loop, which allocates its scratch rows once per task."""
+_TERMS = 4
+"""Rows of terms per channel: emission, ambient, diffuse, specular (`AOV_NAMES` order)."""
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
+_TASKS_PER_THREAD = 4
+"""Ranges of blocks per thread of `shade_kernel`'s pool, so that a thread the system holds up delays less."""
+
+
+_U1, _U2, _U3 = np.uint64(1), np.uint64(2), np.uint64(3)
+"""Unsigned index steps: the loops index the (3n,) arrays with unsigned integers, for which numba emits no
+wrap-around of negative indices, so that LLVM sees the stride-3 access and vectorises it with shuffles."""
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+_PART: dict[str, Any] = dict(nogil=True, cache=True, fastmath=_FASTMATH, error_model="numpy",
+                             no_cpython_wrapper=True, no_cfunc_wrapper=True)
+"""numba options of the kernel's parts: called only from compiled code, so without Python or C entry points
+(each would be one more piece of machine code to generate)."""
+
+
+def _jit(function: _F) -> _F:
+    """Compile ``function`` (on first call) as a part of the kernel, with `_PART`."""
+    return cast(_F, numba.njit(function, **_PART))
+
+_PX, _PY, _PZ, _NX, _NY, _NZ, _VX, _VY, _VZ, _SIGMA, _GA, _GD, _GS, _TERM = (r * _BLOCK for r in range(14))
+_ROWS = 13 + 3 * _TERMS
+"""Where the rows of a block's scratch start: position, unit normal, unit vector to the viewer (x, y, z each),
+σ, a light's three factors (`_point_loop`…), then the terms (`_TERMS` × RGB, term t channel c at
+``_TERM + (3t + c) · _BLOCK``).
+
+The scratch is one (`_ROWS` · `_BLOCK`,) array: a row starts at a multiple of `_BLOCK`, a compile-time
+constant, so that LLVM sees that the rows do not overlap and vectorises the loops over them without checking
+at run time whether they alias (it gives up on a loop that needs more than eight such checks). The loops over
+a block's rows run over all `_BLOCK` columns, a compile-time trip count (a last, partial block is padded), so
+that LLVM compiles no remainder loops."""
+
+
+@_jit
 def _lit_terms(scale: float, nx: float, ny: float, nz: float, dx: float, dy: float, dz: float,
                vx: float, vy: float, vz: float, sigma: float, blinn: bool) -> tuple[float, float]:
     """Return att·spot·(n·d) and att·spot·f·(r·v)^σ (Blinn: (n·ĥ)^σ) for the unit vector d towards the light.
@@ -70,16 +125,16 @@ def _lit_terms(scale: float, nx: float, ny: float, nz: float, dx: float, dy: flo
     lit = n_dot_d > zero  # light behind the surface (n·d ≤ 0): no diffuse, no specular
     if blinn:  # n·ĥ with h = d + v
         hx, hy, hz = dx + vx, dy + vy, dz + vz
-        h_length = np.sqrt(hx * hx + hy * hy + hz * hz)
+        h_length = math.sqrt(hx * hx + hy * hy + hz * hz)
         cosine = (nx * hx + ny * hy + nz * hz) * select(h_length > zero, like(nx, 1) / h_length, zero)
     else:  # r·v with r = 2(n·d)n − d
         twice = n_dot_d + n_dot_d
         cosine = (twice * nx - dx) * vx + (twice * ny - dy) * vy + (twice * nz - dz) * vz
-    specular = power(max(cosine, zero), sigma)
+    specular = power(select(cosine > zero, cosine, zero), sigma)
     return select(lit, scale * n_dot_d, zero), select(lit, scale * specular, zero)
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
+@_jit
 def _towards(px: float, py: float, pz: float, lx: float, ly: float, lz: float, k_c: float, k_l: float,
              k_q: float) -> tuple[float, float, float, float, float, bool]:
     """Return the way from p to the light at l: d, ‖p − l‖, att and whether att's denominator is ≤ 0.
@@ -89,245 +144,331 @@ def _towards(px: float, py: float, pz: float, lx: float, ly: float, lz: float, k
     zero = like(px, 0)
     one = like(px, 1)
     dx, dy, dz = lx - px, ly - py, lz - pz
-    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     denominator = k_c + (k_l + k_q * dist) * dist
     att = select(denominator > zero, one / denominator, zero)
     inv = select(dist > zero, one / dist, zero)  # one rounding: (r·v)^σ and the spot's power amplify d's error
     return dx * inv, dy * inv, dz * inv, dist, att, denominator <= zero
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _point_light(count: int, p: np.ndarray, nrm: np.ndarray, v: np.ndarray, sigma: np.ndarray,
-                 light: np.ndarray, blinn: bool, g_a: np.ndarray, g_d: np.ndarray, g_s: np.ndarray) -> int:
-    """Write the factors att, att·(n·d), att·f·(r·v)^σ of a point light; return the zero attenuations."""
-    lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
-    zero_attenuation = like(lx, 0)  # counted in the samples' type: an int64 sum would halve the vector width
+def _point_loop(blinn: bool) -> Callable[..., float]:
+    """Compile-on-first-call the loop of a point light (``blinn``: the specular model, a closure constant)."""
+
+    @_jit
+    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+        """Write the factors att, att·(n·d), att·f·(r·v)^σ into the `_G` rows.
+
+        Returns the zero attenuations among the block's first ``count`` samples.
+        """
+        prefer_vector_width(512)  # AVX-512's registers where the CPU has them
+        no_inline()
+        lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
+        zero, one = like(lx, 0), like(lx, 1)
+        zero_attenuation = zero  # counted in the samples' type: an int64 sum would halve the vector width
+        for j in range(_BLOCK):
+            dx, dy, dz, _, att, bad = _towards(rows[_PX + j], rows[_PY + j],
+                                               rows[_PZ + j], lx, ly, lz, k_c, k_l, k_q)
+            rows[_GA + j] = att
+            rows[_GD + j], rows[_GS + j] = _lit_terms(
+                att, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
+                rows[_VX + j], rows[_VY + j], rows[_VZ + j],
+                rows[_SIGMA + j], blinn)
+            zero_attenuation += select(bad & (j < count), one, zero)
+        return float(zero_attenuation)
+
+    return loop
+
+
+def _spot_loop(blinn: bool) -> Callable[..., float]:
+    """As `_point_loop`, times spot = (−s·d)^τ inside the cone (cos ≥ cos δ), 0 outside."""
+
+    @_jit
+    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+        """Write the factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ; return the zero attenuations."""
+        prefer_vector_width(512)
+        no_inline()
+        lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
+        sx, sy, sz, cos_cutoff, tau = light[SX], light[SY], light[SZ], light[COS_CUTOFF], light[EXPONENT]
+        zero, one = like(lx, 0), like(lx, 1)
+        zero_attenuation = zero
+        for j in range(_BLOCK):
+            dx, dy, dz, dist, att, bad = _towards(rows[_PX + j], rows[_PY + j],
+                                                  rows[_PZ + j], lx, ly, lz, k_c, k_l, k_q)
+            cosine = -(sx * dx + sy * dy + sz * dz)
+            inside = (cosine >= cos_cutoff) & (dist > zero)
+            scale = att * select(inside, power(select(cosine > zero, cosine, zero), tau), zero)
+            rows[_GA + j] = scale
+            rows[_GD + j], rows[_GS + j] = _lit_terms(
+                scale, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
+                rows[_VX + j], rows[_VY + j], rows[_VZ + j],
+                rows[_SIGMA + j], blinn)
+            zero_attenuation += select(bad & (j < count), one, zero)
+        return float(zero_attenuation)
+
+    return loop
+
+
+def _directional_loop(blinn: bool) -> Callable[..., float]:
+    """The loop of a directional light: factors 1, n·d, f·(r·v)^σ (d: its unit vector towards the light)."""
+
+    @_jit
+    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+        """Write the factors into the `_G` rows; return 0 (no attenuation to be zero)."""
+        prefer_vector_width(512)
+        no_inline()
+        zero, one = like(light[X], 0), like(light[X], 1)
+        length = math.sqrt(light[X] * light[X] + light[Y] * light[Y] + light[Z] * light[Z])
+        inv = select(length > zero, one / length, zero)
+        dx, dy, dz = light[X] * inv, light[Y] * inv, light[Z] * inv
+        for j in range(_BLOCK):
+            rows[_GA + j] = one
+            rows[_GD + j], rows[_GS + j] = _lit_terms(
+                one, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
+                rows[_VX + j], rows[_VY + j], rows[_VZ + j],
+                rows[_SIGMA + j], blinn)
+        return float(zero)
+
+    return loop
+
+
+# The loops of each kind for each specular model, compiled on first call; module globals, not closure
+# variables of the kernel: numba's on-disk cache keys a closure on its variables, and a dispatcher pickles
+# differently in every process.
+_directional_phong, _directional_blinn = _directional_loop(False), _directional_loop(True)
+_point_phong, _point_blinn = _point_loop(False), _point_loop(True)
+_spot_phong, _spot_blinn = _spot_loop(False), _spot_loop(True)
+
+
+@_jit
+def _deinterleave(flat: np.ndarray, start: int, count: int, rows: np.ndarray) -> None:  # pragma: no cover
+    """Copy samples [start, start + count) of a flat (3n,) array into the three (x, y, z) rows of ``rows``.
+
+    ``rows`` is (3 · `_BLOCK`,); the rest of the block repeats the last sample.
+    """
+    prefer_vector_width(512)
+    no_inline()
+    base = _U3 * np.uint64(start)
+    for j in range(count):  # unsigned indices: no wrap-around selects, so LLVM vectorises the stride-3 reads
+        k = base + _U3 * np.uint64(j)
+        rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j] = flat[k], flat[k + _U1], flat[k + _U2]
+    for j in range(count, _BLOCK):
+        rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j] = rows[count - 1], rows[_BLOCK + count - 1], rows[
+            2 * _BLOCK + count - 1]
+
+
+@_jit
+def _interleave(rows: np.ndarray, start: int, count: int, flat: np.ndarray) -> None:  # pragma: no cover
+    """Copy the first ``count`` columns of the (3 · `_BLOCK`,) ``rows`` into samples [start, start + count)."""
+    prefer_vector_width(512)
+    no_inline()
+    base = _U3 * np.uint64(start)
     for j in range(count):
-        dx, dy, dz, _, att, bad = _towards(p[0, j], p[1, j], p[2, j], lx, ly, lz, k_c, k_l, k_q)
-        g_a[j] = att
-        g_d[j], g_s[j] = _lit_terms(att, nrm[0, j], nrm[1, j], nrm[2, j], dx, dy, dz, v[0, j], v[1, j], v[2, j],
-                                    sigma[j], blinn)
-        zero_attenuation += select(bad, like(lx, 1), like(lx, 0))
-    return int(zero_attenuation)
+        k = base + _U3 * np.uint64(j)
+        flat[k], flat[k + _U1], flat[k + _U2] = rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j]
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _spot_light(count: int, p: np.ndarray, nrm: np.ndarray, v: np.ndarray, sigma: np.ndarray,
-                light: np.ndarray, blinn: bool, g_a: np.ndarray, g_d: np.ndarray, g_s: np.ndarray) -> int:
-    """As `_point_light`, times spot = (−s·d)^τ inside the cone (cos ≥ cos δ), 0 outside."""
-    lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
-    sx, sy, sz, cos_cutoff, tau = light[SX], light[SY], light[SZ], light[COS_CUTOFF], light[EXPONENT]
-    zero = like(lx, 0)
-    zero_attenuation = zero  # in the samples' type, as in `_point_light`
+@_jit
+def _load_block(
+    start: int, count: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
+    front_facing: np.ndarray, shininess: np.ndarray, eye: np.ndarray, view: np.ndarray, limits: np.ndarray,
+    n_front: int, local_viewer: bool, two_sided: bool, rows: np.ndarray, mat: np.ndarray,
+) -> float:  # pragma: no cover (numba)
+    """Copy samples [start, start + count) of the flat (3n,) arrays into the rows; count refusals.
+
+    The rest of the block repeats the last sample. Writes positions, unit (and for back faces flipped)
+    normals, the unit vector to the viewer, the material rows (``mat``, a back face's counted from
+    ``n_front``) and σ. A sample that is not finite or has a zero
+    normal is shaded black (its normal and position written as 0). Returns how many of the ``count`` samples
+    lie outside ``limits`` (coordinate limit, then the range of the normals' squared length).
+    """
+    prefer_vector_width(512)
+    no_inline()
+    _deinterleave(points, start, count, rows[_PX : _PX + 3 * _BLOCK])
+    _deinterleave(normals, start, count, rows[_NX : _NX + 3 * _BLOCK])
     for j in range(count):
-        dx, dy, dz, dist, att, bad = _towards(p[0, j], p[1, j], p[2, j], lx, ly, lz, k_c, k_l, k_q)
-        cosine = -(sx * dx + sy * dy + sz * dz)
-        inside = (cosine >= cos_cutoff) & (dist > zero)
-        scale = att * select(inside, power(max(cosine, zero), tau), zero)
-        g_a[j] = scale
-        g_d[j], g_s[j] = _lit_terms(scale, nrm[0, j], nrm[1, j], nrm[2, j], dx, dy, dz, v[0, j], v[1, j],
-                                    v[2, j], sigma[j], blinn)
-        zero_attenuation += select(bad, like(lx, 1), zero)
-    return int(zero_attenuation)
+        i = np.uint64(start) + np.uint64(j)
+        mat[j] = material_ids[i] + select(two_sided & (not front_facing[i]), n_front, material_ids.dtype.type(0))
+    for j in range(count, _BLOCK):
+        mat[j] = mat[count - 1]
+    zero = like(eye[0], 0)
+    one = like(eye[0], 1)
+    limit, shortest, longest = limits[0], limits[1], limits[2]
+    eye_x, eye_y, eye_z, view_x, view_y, view_z = eye[0], eye[1], eye[2], view[0], view[1], view[2]
+    refused = zero  # counted in the samples' type, as in the light loops
+    for j in range(_BLOCK):  # branch-free, so that it vectorises
+        px, py, pz = rows[_PX + j], rows[_PY + j], rows[_PZ + j]
+        nx, ny, nz = rows[_NX + j], rows[_NY + j], rows[_NZ + j]
+        finite = (math.isfinite(px) & math.isfinite(py) & math.isfinite(pz)
+                  & math.isfinite(nx) & math.isfinite(ny) & math.isfinite(nz))
+        squared = nx * nx + ny * ny + nz * nz
+        length = math.sqrt(squared)
+        accepted = ((abs(px) <= limit) & (abs(py) <= limit) & (abs(pz) <= limit)
+                    & (squared >= shortest) & (squared <= longest))  # False for NaN
+        refused += select(accepted | (j >= count), zero, one)
+        usable = finite & (length != zero)
+        scale = select(usable, select(mat[j] >= n_front, -one, one) / length, zero)  # GL_NORMALIZE; −n: back
+        px, py, pz = select(usable, px, zero), select(usable, py, zero), select(usable, pz, zero)
+        rows[_PX + j], rows[_PY + j], rows[_PZ + j] = px, py, pz
+        rows[_NX + j], rows[_NY + j], rows[_NZ + j] = nx * scale, ny * scale, nz * scale
+        ex, ey, ez = eye_x - px, eye_y - py, eye_z - pz
+        to_eye = math.sqrt(ex * ex + ey * ey + ez * ez)
+        inverse = select(to_eye > zero, one / to_eye, zero)
+        rows[_VX + j] = select(local_viewer, ex * inverse, view_x)
+        rows[_VY + j] = select(local_viewer, ey * inverse, view_y)
+        rows[_VZ + j] = select(local_viewer, ez * inverse, view_z)
+    for j in range(_BLOCK):  # a loop of its own: a gather keeps the loop above from vectorising
+        rows[_SIGMA + j] = shininess[mat[j]]
+    return float(refused)
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _directional_light(count: int, nrm: np.ndarray, v: np.ndarray, sigma: np.ndarray, light: np.ndarray,
-                       blinn: bool, g_a: np.ndarray, g_d: np.ndarray, g_s: np.ndarray) -> None:
-    """Write the factors 1, n·d, f·(r·v)^σ of a directional light (d: its unit vector towards the light)."""
-    one = like(light[X], 1)
-    length = np.sqrt(light[X] * light[X] + light[Y] * light[Y] + light[Z] * light[Z])
-    inv = select(length > like(length, 0), one / length, like(length, 0))
-    dx, dy, dz = light[X] * inv, light[Y] * inv, light[Z] * inv
-    for j in range(count):
-        g_a[j] = one
-        g_d[j], g_s[j] = _lit_terms(one, nrm[0, j], nrm[1, j], nrm[2, j], dx, dy, dz, v[0, j], v[1, j], v[2, j],
-                                    sigma[j], blinn)
+@_jit
+def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, global_ambient: np.ndarray,
+                 rows: np.ndarray) -> int:  # pragma: no cover (numba)
+    """Find the block's distinct material rows (into ``found``) and start its terms; return how many there are.
+
+    The emission and global ambient rows are set to each sample's material's, the diffuse and specular ones to 0.
+    """
+    prefer_vector_width(512)
+    no_inline()
+    uniform = True
+    for j in range(_BLOCK):
+        uniform &= mat[j] == mat[0]
+    found[0] = mat[0]
+    distinct = 1
+    for j in range(0 if uniform else _BLOCK):
+        seen = False
+        for q in range(distinct):
+            seen |= found[q] == mat[j]
+        if not seen:
+            found[distinct] = mat[j]
+            distinct += 1
+    zero = like(rows[0], 0)
+    for r in range(_TERM, _ROWS * _BLOCK):
+        rows[r] = zero
+    for q in range(distinct):
+        m = found[q]
+        for c in range(3):
+            e, a = emission[m, c], global_ambient[m, c]
+            re, ra = _TERM + c * _BLOCK, _TERM + (3 + c) * _BLOCK
+            for j in range(_BLOCK):
+                here = mat[j] == m
+                rows[re + j] = select(here, e, rows[re + j])
+                rows[ra + j] = select(here, a, rows[ra + j])
+    return distinct
+
+
+@_jit
+def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambient: np.ndarray,
+               w_diffuse: np.ndarray, w_specular: np.ndarray, rows: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Add light ``k``'s factors (the `_G` rows), times each material's weights, to the rows of terms."""
+    prefer_vector_width(512)
+    no_inline()
+    zero = like(rows[0], 0)
+    for q in range(distinct):
+        m = found[q]
+        for c in range(3):
+            wa, wd, ws = w_ambient[m, k, c], w_diffuse[m, k, c], w_specular[m, k, c]
+            ra, rd, rs = _TERM + (3 + c) * _BLOCK, _TERM + (6 + c) * _BLOCK, _TERM + (9 + c) * _BLOCK
+            for j in range(_BLOCK):
+                here = mat[j] == m
+                rows[ra + j] += select(here, rows[_GA + j] * wa, zero)
+                rows[rd + j] += select(here, rows[_GD + j] * wd, zero)
+                rows[rs + j] += select(here, rows[_GS + j] * ws, zero)
 
 
 @numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
 def _clamp01(x: float) -> float:
     """Return ``x`` clamped to [0, 1], in ``x``'s type."""
-    return min(max(x, like(x, 0)), like(x, 1))
+    zero, one = like(x, 0), like(x, 1)
+    return select(x < one, select(x > zero, x, zero), one)
 
 
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _load_block(
-    start: int, count: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
-    front_facing: np.ndarray, eye: np.ndarray, view: np.ndarray, n_front: int,
-    local_viewer: bool, two_sided: bool, p: np.ndarray, nrm: np.ndarray, v: np.ndarray, mat: np.ndarray,
-) -> tuple[int, int]:
-    """Copy samples [start, start + count) into per-component rows.
+@_jit
+def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aovs: bool) -> float:  # pragma: no cover
+    """Sum the block's terms into its radiance, in the `_GA` rows (R, G, B: a light's factors are done with).
 
-    Writes positions, unit (and for back faces flipped) normals, the unit vector to the viewer and the
-    material row. A sample that is not finite or has a zero normal is shaded black and counted. Returns (bad inputs,
-    zero normals).
+    Returns how many of the first ``count`` samples' values are not finite (or have a term that is not, with
+    ``write_aovs``).
     """
-    zero = like(eye[0], 0)
-    one = like(eye[0], 1)
-    bad_input = zero_normal = zero  # counted in the samples' type, as in `_point_light`
-    for j in range(count):  # branch-free, so that it vectorises: every array is read at every i
-        i = start + j
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
-        finite = (np.isfinite(px) & np.isfinite(py) & np.isfinite(pz)
-                  & np.isfinite(nx) & np.isfinite(ny) & np.isfinite(nz))
-        length = np.sqrt(nx * nx + ny * ny + nz * nz)
-        back = two_sided & (not front_facing[i])
-        usable = finite & (length != zero)
-        bad_input += select(finite, zero, one)
-        zero_normal += select(finite & (length == zero), one, zero)
-        scale = select(usable, select(back, -one, one) / length, zero)  # GL_NORMALIZE, −n on back faces
-        px, py, pz = select(usable, px, zero), select(usable, py, zero), select(usable, pz, zero)
-        p[0, j], p[1, j], p[2, j] = px, py, pz
-        nrm[0, j], nrm[1, j], nrm[2, j] = nx * scale, ny * scale, nz * scale
-        ex, ey, ez = eye[0] - px, eye[1] - py, eye[2] - pz
-        to_eye = np.sqrt(ex * ex + ey * ey + ez * ez)
-        inverse = select(to_eye > zero, one / to_eye, zero)
-        v[0, j] = select(local_viewer, ex * inverse, view[0])
-        v[1, j] = select(local_viewer, ey * inverse, view[1])
-        v[2, j] = select(local_viewer, ez * inverse, view[2])
-        mat[j] = material_ids[i] + select(back, n_front, material_ids.dtype.type(0))
-    return int(bad_input), int(zero_normal)
-
-
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _finish(i: int, j: int, m: int, ambient: np.ndarray, primary: np.ndarray, highlight: np.ndarray,
-            emission: np.ndarray, global_ambient: np.ndarray, clamp: bool, separate: bool, write_aovs: bool,
-            out: np.ndarray, aovs: np.ndarray) -> None:
-    """Write sample i's radiance (and AOVs) from column j of the accumulated terms, with material row m."""
+    prefer_vector_width(512)
+    no_inline()
+    zero, one = like(rows[0], 0), like(rows[0], 1)
+    non_finite = zero
     for c in range(3):
-        e = emission[m, c]
-        a = ambient[c, j] + global_ambient[m, c]
-        lit = e + a + primary[c, j]
-        if clamp and separate:
-            out[i, c] = _clamp01(_clamp01(lit) + _clamp01(highlight[c, j]))
-        elif clamp:
-            out[i, c] = _clamp01(lit + highlight[c, j])
-        else:
-            out[i, c] = lit + highlight[c, j]
-        if write_aovs:
-            aovs[0, i, c] = e
-            aovs[1, i, c] = a
-            aovs[2, i, c] = primary[c, j]
-            aovs[3, i, c] = highlight[c, j]
+        re, ra = _TERM + c * _BLOCK, _TERM + (3 + c) * _BLOCK
+        rd, rs = _TERM + (6 + c) * _BLOCK, _TERM + (9 + c) * _BLOCK
+        for j in range(_BLOCK):
+            e, a, d, s = rows[re + j], rows[ra + j], rows[rd + j], rows[rs + j]
+            lit = e + a + d
+            total = lit + s
+            radiance = select(clamp, select(separate, _clamp01(_clamp01(lit) + _clamp01(s)), _clamp01(total)),
+                              total)
+            rows[_GA + c * _BLOCK + j] = radiance
+            terms_finite = math.isfinite(e) & math.isfinite(a) & math.isfinite(d) & math.isfinite(s)
+            finite = math.isfinite(radiance) & (terms_finite | (not write_aovs))
+            non_finite += select(finite | (j >= count), zero, one)
+    return float(non_finite)
 
 
-def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[..., np.ndarray]:
-    """Compile-on-first-call one variant of the kernel, with `shade_kernel`'s arguments.
+def _scratch(dtype: np.dtype) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Scratch arrays for one kernel call on samples of ``dtype``: rows, material rows, the distinct ones.
 
-    ``blinn`` and the kinds are closure constants, which numba folds (and its on-disk cache keys on): only
-    one specular term is computed, and the loops of absent light kinds are pruned before compilation. The
-    other flags are read at run time, outside the loops over samples or as selects inside them, so that
-    they multiply neither the variants nor their compile time. Without AOVs the terms are summed into one
-    accumulator (two with a separately clamped specular term).
+    Allocated here: numba code that allocates compiles longer.
+    """
+    return np.empty(_ROWS * _BLOCK, dtype), np.empty(_BLOCK, np.int32), np.empty(_BLOCK, np.int32)
+
+
+def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[..., tuple[float, float, float]]:
+    """Compile-on-first-call one variant of the kernel, with `shade_kernel`'s arguments after a range of blocks.
+
+    ``blinn`` and the kinds are closure constants, which numba folds (and its on-disk cache keys on): the
+    branches of absent light kinds and of the other specular model are pruned before compilation. The other
+    flags are read at run time, outside the loops over samples or as selects inside them, so that they
+    multiply neither the variants nor their compile time.
     """
 
-    @numba.njit(parallel=True, cache=True, fastmath=_FASTMATH, error_model="numpy")
-    def kernel(points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray, front_facing: np.ndarray,
-               lights: np.ndarray, w_ambient: np.ndarray, w_diffuse: np.ndarray, w_specular: np.ndarray,
-               emission: np.ndarray, global_ambient: np.ndarray, shininess: np.ndarray, eye: np.ndarray,
-               view: np.ndarray, flags: np.ndarray, out: np.ndarray, aovs: np.ndarray,
-               ) -> np.ndarray:  # pragma: no cover (numba)
+    @numba.njit(nogil=True, cache=True, error_model="numpy")
+    def kernel(first: int, last: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
+               front_facing: np.ndarray, lights: np.ndarray, w_ambient: np.ndarray, w_diffuse: np.ndarray,
+               w_specular: np.ndarray, emission: np.ndarray, global_ambient: np.ndarray, shininess: np.ndarray,
+               eye: np.ndarray, view: np.ndarray, limits: np.ndarray, flags: np.ndarray, out: np.ndarray,
+               aovs: np.ndarray, scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
+               ) -> tuple[float, float, float]:  # pragma: no cover (numba)
         local_viewer, two_sided = flags[_LOCAL_VIEWER] != 0, flags[_TWO_SIDED] != 0
         separate, clamp, write_aovs = flags[_SEPARATE] != 0, flags[_CLAMP] != 0, flags[_WRITE_AOVS] != 0
-        separately = clamp and separate
-        n_samples = points.shape[0]
-        n_lights = lights.shape[0]
+        n_samples = material_ids.shape[0]
         n_front = material_ids.dtype.type(w_ambient.shape[0] // 2)
-        n_blocks = (n_samples + _BLOCK - 1) // _BLOCK
-        n_chunks = (n_blocks + _CHUNK - 1) // _CHUNK
-        counters = np.zeros((n_chunks, 3), dtype=np.int64)
-        dtype = out.dtype
-        for chunk in numba.prange(n_chunks):
-            prefer_vector_width(512)  # AVX-512's registers where the CPU has them
-            p = np.empty((3, _BLOCK), dtype)
-            nrm = np.empty((3, _BLOCK), dtype)
-            v = np.empty((3, _BLOCK), dtype)
-            sigma = np.empty(_BLOCK, dtype)
-            mat = np.empty(_BLOCK, np.int32)
-            g_a = np.empty(_BLOCK, dtype)
-            g_d = np.empty(_BLOCK, dtype)
-            g_s = np.empty(_BLOCK, dtype)
-            # the accumulated terms: ambient, diffuse, specular with AOVs; else ambient + diffuse in `primary`
-            # and the specular term in `highlight` (both in `primary` unless clamped separately)
-            ambient = np.empty((3, _BLOCK), dtype)
-            primary = np.empty((3, _BLOCK), dtype)
-            highlight = np.empty((3, _BLOCK), dtype)
-            bad_input = zero_normal = zero_attenuation = 0
-            for b in range(chunk * _CHUNK, min(n_blocks, (chunk + 1) * _CHUNK)):
-                start = b * _BLOCK
-                count = min(_BLOCK, n_samples - start)
-                for c in range(3):
-                    for j in range(count):
-                        ambient[c, j] = primary[c, j] = highlight[c, j] = 0
-                bad, zero = _load_block(start, count, points, normals, material_ids, front_facing, eye, view,
-                                        n_front, local_viewer, two_sided, p, nrm, v, mat)
-                uniform = True
-                for j in range(count):
-                    uniform = uniform and mat[j] == mat[0]
-                if uniform:  # a broadcast, not a gather
-                    for j in range(count):
-                        sigma[j] = shininess[mat[0]]
-                else:
-                    for j in range(count):
-                        sigma[j] = shininess[mat[j]]
-                for k in range(n_lights):
-                    light = lights[k]
-                    if directional and light[POSITIONAL] == 0:
-                        _directional_light(count, nrm, v, sigma, light, blinn, g_a, g_d, g_s)
-                    elif spot and light[HAS_SPOT] != 0:
-                        zero_attenuation += _spot_light(count, p, nrm, v, sigma, light, blinn, g_a, g_d, g_s)
-                    elif point:
-                        zero_attenuation += _point_light(count, p, nrm, v, sigma, light, blinn, g_a, g_d, g_s)
-                    if uniform:  # one loop per row written, so that it vectorises
-                        for c in range(3):
-                            wa, wd = w_ambient[mat[0], k, c], w_diffuse[mat[0], k, c]
-                            ws = w_specular[mat[0], k, c]
-                            if write_aovs:
-                                for j in range(count):
-                                    ambient[c, j] += g_a[j] * wa
-                                for j in range(count):
-                                    primary[c, j] += g_d[j] * wd
-                            elif separately:
-                                for j in range(count):
-                                    primary[c, j] += g_a[j] * wa + g_d[j] * wd
-                            else:
-                                for j in range(count):
-                                    primary[c, j] += g_a[j] * wa + g_d[j] * wd + g_s[j] * ws
-                            if write_aovs or separately:
-                                for j in range(count):
-                                    highlight[c, j] += g_s[j] * ws
+        rows, mat, found = scratch
+        refused = zero_attenuation = non_finite = 0.0
+        for b in range(first, last):
+            start = b * _BLOCK
+            count = min(_BLOCK, n_samples - start)
+            refused += _load_block(start, count, points, normals, material_ids, front_facing, shininess, eye, view,
+                                   limits, n_front, local_viewer, two_sided, rows, mat)
+            distinct = _start_block(mat, found, emission, global_ambient, rows)
+            for k in range(lights.shape[0]):
+                light = lights[k]
+                if directional and light[POSITIONAL] == 0:
+                    if blinn:
+                        _directional_blinn(count, rows, light)
                     else:
-                        for c in range(3):
-                            for j in range(count):
-                                m = mat[j]
-                                ambient[c, j] += g_a[j] * w_ambient[m, k, c]
-                                primary[c, j] += g_d[j] * w_diffuse[m, k, c]
-                                highlight[c, j] += g_s[j] * w_specular[m, k, c]
-                if uniform:  # the material's terms as scalars, so that the loop vectorises
-                    for j in range(count):
-                        _finish(start + j, j, mat[0], ambient, primary, highlight, emission, global_ambient,
-                                clamp, separate, write_aovs, out, aovs)
-                else:
-                    for j in range(count):
-                        _finish(start + j, j, mat[j], ambient, primary, highlight, emission, global_ambient,
-                                clamp, separate, write_aovs, out, aovs)
-                bad_input += bad
-                zero_normal += zero
-            counters[chunk, BAD_INPUT] = bad_input
-            counters[chunk, ZERO_NORMAL] = zero_normal
-            counters[chunk, ZERO_ATTENUATION] = zero_attenuation
-        total = np.zeros(3, dtype=np.int64)
-        for chunk in range(n_chunks):  # not counters.sum(axis=0), which costs a second of compilation
-            for c in range(3):
-                total[c] += counters[chunk, c]
-        return total
+                        _directional_phong(count, rows, light)
+                elif spot and light[HAS_SPOT] != 0:
+                    zero_attenuation += _spot_blinn(count, rows, light) if blinn else _spot_phong(count, rows, light)
+                elif point:
+                    zero_attenuation += _point_blinn(count, rows, light) if blinn else _point_phong(count, rows, light)
+                _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, rows)
+            non_finite += _finish(count, rows, clamp, separate, write_aovs)
+            _interleave(rows[_GA : _GA + 3 * _BLOCK], start, count, out)
+            if write_aovs:
+                for t in range(_TERMS):
+                    _interleave(rows[_TERM + 3 * t * _BLOCK : _TERM + 3 * (t + 1) * _BLOCK], start, count, aovs[t])
+        return refused, zero_attenuation, non_finite
 
     return kernel
 
 
-variant = cache(_build)
+variant = functools.cache(_build)
 """The variant for (``blinn``, then `KINDS` as bools), built once per process."""
 
 
@@ -336,6 +477,33 @@ def light_kinds(lights: np.ndarray) -> tuple[bool, bool, bool]:
     positional = lights[:, POSITIONAL] != 0
     spot = positional & (lights[:, HAS_SPOT] != 0)
     return bool((~positional).any()), bool((positional & ~spot).any()), bool(spot.any())
+
+
+class _Pool:
+    """The threads `shade_kernel` runs its ranges on: a pool of the calling thread's numba thread count."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._executor: ThreadPoolExecutor | None = None
+        self._threads = 0
+        os.register_at_fork(after_in_child=self._forget)  # a forked child has none of its parent's threads
+
+    def _forget(self) -> None:
+        self._lock = threading.Lock()
+        self._executor, self._threads = None, 0
+
+    def executor(self, threads: int) -> ThreadPoolExecutor:
+        """The pool of ``threads`` threads (replacing one of another size)."""
+        with self._lock:
+            if self._executor is None or self._threads != threads:
+                if self._executor is not None:
+                    self._executor.shutdown(wait=False)
+                self._executor = ThreadPoolExecutor(threads, thread_name_prefix="phonglab-shade")
+                self._threads = threads
+            return self._executor
+
+
+_POOL = _Pool()
 
 
 def shade_kernel(
@@ -349,7 +517,7 @@ def shade_kernel(
     Parameters
     ----------
     points, normals
-        (n, 3) contiguous sample positions and normals (float32 or float64, the same dtype as ``out``).
+        (n, 3) C-contiguous sample positions and normals (float32 or float64, the same dtype as ``out``).
     material_ids
         (n,) int32 rows of the front materials.
     front_facing
@@ -367,16 +535,30 @@ def shade_kernel(
     flags
         (6,) int64, see `FLAGS`.
     out
-        (n, 3) radiance, written.
+        (n, 3) C-contiguous radiance, written.
     aovs
-        (4, n, 3) per-term buffers in `AOV_NAMES` order, written when the ``write_aovs`` flag is set
-        (else (4, 1, 3), untouched).
+        (4, n, 3) C-contiguous per-term buffers in `AOV_NAMES` order, written when the ``write_aovs`` flag is
+        set (else (4, 1, 3), untouched).
 
     Returns
     -------
     numpy.ndarray
-        (3,) int64 counts of bad inputs, zero normals and zero attenuations (indices `BAD_INPUT`…).
+        (3,) int64 counters, indices `REFUSED`, `ZERO_ATTENUATION`, `NON_FINITE`.
     """
     kernel = variant(bool(flags[_BLINN]), *light_kinds(lights))
-    return kernel(points, normals, material_ids, front_facing, lights, w_ambient, w_diffuse, w_specular,
-                  emission, global_ambient, shininess, eye, view, flags, out, aovs)
+    dtype = out.dtype
+    info = np.finfo(dtype)
+    limits = np.array([coordinate_limit(dtype), info.tiny, info.max], dtype)
+    arguments = (points.reshape(-1), normals.reshape(-1), material_ids, front_facing, lights, w_ambient, w_diffuse,
+                 w_specular, emission, global_ambient, shininess, eye, view, limits, flags, out.reshape(-1),
+                 aovs.reshape(4, -1))
+    n_blocks = (len(material_ids) + _BLOCK - 1) // _BLOCK
+    threads = numba.get_num_threads()
+    tasks = min(n_blocks, threads * _TASKS_PER_THREAD)
+    if threads == 1 or tasks <= 1:
+        return np.array(kernel(0, n_blocks, *arguments, _scratch(dtype)), dtype=np.int64)
+    bounds = [n_blocks * t // tasks for t in range(tasks + 1)]
+    runs = _POOL.executor(threads).map(lambda first, last: kernel(first, last, *arguments, _scratch(dtype)),
+                                       bounds[:-1], bounds[1:])
+    counters: np.ndarray = np.array(list(runs), dtype=np.int64).sum(axis=0)
+    return counters

@@ -3,8 +3,10 @@
 This is the public entry to the compiled kernel (`phonglab.shading.kernel`, where the model's formula is
 written out): it checks and flattens the inputs, packs the lights and the per-term weights
 (`phonglab.shading.weights`), checks that every value fits the samples' dtype, calls the kernel once and
-turns its problem counters, and a radiance that overflowed, into errors. The kernel
-(and numba) is imported on the first call, so importing this module stays light.
+turns its counters into errors. The samples themselves are checked by the kernel as it reads them (one pass
+over memory instead of several): where it counts a refused sample or a non-finite result, this module finds
+and names the first one, so that the error path alone pays for the masks. The kernel (and numba) is
+imported on the first call, so importing this module stays light.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .weights import (
     X,
     Z,
     checked_weights,
+    coordinate_limit,
     first_non_finite,
     in_dtype,
     pack_lights,
@@ -112,11 +115,6 @@ def _material_rows(material_ids: object, count: int, leading: tuple[int, ...]) -
     return np.ascontiguousarray(ids.reshape(n), dtype=np.int32)
 
 
-def _coordinate_limit(dtype: np.dtype) -> float:
-    """Largest |coordinate| of a sample, light or eye whose squared distances (up to 12 c²) fit ``dtype``."""
-    return float(np.sqrt(np.finfo(dtype).max / 12))
-
-
 def _first(bad: npt.NDArray[np.bool_], leading: tuple[int, ...]) -> tuple[int, tuple[int, ...]]:
     """The flat position of the first True in the (n,) mask ``bad`` and that sample's index in ``leading``."""
     flat = int(np.argmax(bad))
@@ -131,13 +129,14 @@ def _sample_error(array: np.ndarray, name: str, bad: npt.NDArray[np.bool_], reas
 
 
 def _check_samples(points: np.ndarray, normals: np.ndarray, leading: tuple[int, ...]) -> None:
-    """Raise `InputError` unless every sample can be shaded in the arrays' dtype.
+    """Raise `InputError` naming the first sample that cannot be shaded in the arrays' dtype, if any.
 
-    Points must be finite and within ±`_coordinate_limit`; normals finite with a squared length that is a
-    normal number of the dtype (so that ``GL_NORMALIZE`` neither underflows to zero nor overflows). One
-    reduction per array; the masks are only built on the error path.
+    Points must be finite and within ±`coordinate_limit`; normals finite with a squared length that is a
+    normal number of the dtype (so that ``GL_NORMALIZE`` neither underflows to zero nor overflows). Called
+    where the kernel, which checks the same conditions, refused samples: one reduction per array, and the
+    masks only for the array at fault.
     """
-    limit = _coordinate_limit(points.dtype)
+    limit = coordinate_limit(points.dtype)
     if points.size and not (points.max() <= limit and points.min() >= -limit):  # False for NaN too
         finite = np.isfinite(points).all(axis=-1)
         if not finite.all():
@@ -170,10 +169,10 @@ _TABLE_FIELDS = {X: "position", X + 1: "position", Z: "position", SX: "direction
 def _checked_table(table: np.ndarray, light_keys: Sequence[str], dtype: np.dtype) -> np.ndarray:
     """The float64 light table in ``dtype``, after checking that every entry fits it.
 
-    Raises `InputError` keyed by the light's parameter for a position beyond ±`_coordinate_limit` or a
+    Raises `InputError` keyed by the light's parameter for a position beyond ±`coordinate_limit` or a
     value that overflows ``dtype`` (an attenuation or spot exponent beyond float32 range).
     """
-    limit = _coordinate_limit(dtype)
+    limit = coordinate_limit(dtype)
     far = (table[:, POSITIONAL] != 0) & ~(np.abs(table[:, X : Z + 1]) <= limit).all(axis=1)
     if far.any():
         k = int(np.argmax(far))
@@ -258,12 +257,6 @@ def _run_kernel(samples: _Samples, table: np.ndarray, w: dict[str, np.ndarray],
     return out, aov_buffer, counters
 
 
-def _all_finite(out: np.ndarray, aov_buffer: np.ndarray, aovs: bool) -> bool:
-    """Whether the radiance (and, with ``aovs``, the AOVs) are finite: two reductions per array."""
-    return all(not a.size or bool(np.isfinite(a.max()) and np.isfinite(a.min()))
-               for a in ((out, aov_buffer) if aovs else (out,)))
-
-
 def _overflow_error(samples: _Samples, table: np.ndarray, w: dict[str, np.ndarray], flags: np.ndarray,
                     light_keys: Sequence[str], leading: tuple[int, ...]) -> InputError:
     """The `InputError` for a radiance that overflowed: the first such sample, shaded again light by light.
@@ -271,7 +264,7 @@ def _overflow_error(samples: _Samples, table: np.ndarray, w: dict[str, np.ndarra
     Finite inputs overflow when an attenuation 1/(k_c + k_l d + k_q d²) is huge (a sample next to a light
     with a tiny k_c) or when large intensities and reflectances add up beyond the dtype's range.
     """
-    from .kernel import FLAGS
+    from .kernel import FLAGS, NON_FINITE
 
     unclamped = flags.copy()
     unclamped[FLAGS.index("clamp")], unclamped[FLAGS.index("write_aovs")] = 0, 1
@@ -283,7 +276,7 @@ def _overflow_error(samples: _Samples, table: np.ndarray, w: dict[str, np.ndarra
 
     def finite(lights: slice) -> bool:
         some = {name: a[:, lights] if a.ndim == 3 else a for name, a in w.items()}
-        return _all_finite(*_run_kernel(one, table[lights], some, unclamped)[:2], True)  # type: ignore[arg-type]
+        return not _run_kernel(one, table[lights], some, unclamped)[2][NON_FINITE]  # type: ignore[arg-type]
 
     if not finite(slice(0, 0)):
         return InputError(f"the emission plus the global ambient term {where}", key="material")
@@ -294,14 +287,17 @@ def _overflow_error(samples: _Samples, table: np.ndarray, w: dict[str, np.ndarra
     return InputError(f"the sum of the lights' contributions {where}", key="lights")
 
 
-def _raise_for_counters(counters: np.ndarray) -> None:
-    """Raise `InputError` for a sample-light pair whose attenuation the kernel found zero.
+def _raise_for_counters(counters: np.ndarray, samples: _Samples, leading: tuple[int, ...]) -> None:
+    """Raise `InputError` for what the kernel counted: refused samples, then zero attenuations.
 
-    Non-finite samples and zero normals, which the kernel counts too, are refused before it runs
-    (`_check_samples`), so its other counters are zero.
+    A refused sample is named by `_check_samples`. (Where the kernel's rounding of a squared length differs
+    from numpy's at the very ends of the dtype's range, ``_check_samples`` may find nothing: the kernel
+    shaded that sample like any other.)
     """
-    from .kernel import ZERO_ATTENUATION
+    from .kernel import REFUSED, ZERO_ATTENUATION
 
+    if counters[REFUSED]:
+        _check_samples(samples[0], samples[1], leading)
     if counters[ZERO_ATTENUATION]:
         raise InputError(
             f"attenuation k_c + k_l d + k_q d^2 is zero at {counters[ZERO_ATTENUATION]} sample-light pairs "
@@ -366,16 +362,16 @@ def shade(
     Raises
     ------
     TypeError, ValueError
-        Before the kernel runs, keyed by the argument: wrong types, shapes or dtypes; NaN or infinite samples,
-        coordinates whose squared distances overflow the dtype, normals too short or too long to normalise;
-        ``weights`` that are not `ShadingWeights` of shape (M, L, 3) etc. for these materials and lights; a
-        weight (a material value times a light's) beyond the dtype's range. After it: a sample where a light's
-        attenuation is zero, or a radiance that overflows the dtype (keyed by the light whose contribution
-        overflows). Or (``model.gl_limits``) GL parameters out of range
+        Before the kernel runs, keyed by the argument: wrong types, shapes or dtypes; ``weights`` that are
+        not `ShadingWeights` of shape (M, L, 3) etc. for these materials and lights; a weight (a material
+        value times a light's) beyond the dtype's range. After it (from what it counted): NaN or infinite
+        samples, coordinates whose squared distances overflow the dtype, normals too short or too long to
+        normalise; a sample where a light's attenuation is zero; a radiance that overflows the dtype (keyed
+        by the light whose contribution overflows). Or (``model.gl_limits``) GL parameters out of range
         (`LightModel.check_limits`: keyed ``materials[i].shininess``, i counting the front materials and
         then the back ones, or ``lights[i].exponent``). No output then.
     """
-    from .kernel import FLAGS
+    from .kernel import FLAGS, NON_FINITE
 
     model = LightModel.slides() if model is None else model
     if not isinstance(model, LightModel):
@@ -392,8 +388,8 @@ def shade(
     materials = front + back
     ids = _material_rows(material_ids, len(front), leading)
     eye_array = np.array(as_triple(eye, "eye"), dtype=dtype)
-    if not (np.abs(eye_array) <= _coordinate_limit(dtype)).all():
-        raise InputError(f"must be within ±{_coordinate_limit(dtype):.3g} for {dtype} samples", key="eye", value=eye)
+    if not (np.abs(eye_array) <= coordinate_limit(dtype)).all():
+        raise InputError(f"must be within ±{coordinate_limit(dtype):.3g} for {dtype} samples", key="eye", value=eye)
     view_array = np.array(as_direction(view_direction, "view_direction"), dtype=dtype)
     lights = _as_list(lights, "lights", "lights")
     table, shaded, ambient = pack_lights(lights)
@@ -404,15 +400,14 @@ def shade(
     w = _kernel_weights(weights, materials, shaded, ambient, model, (material_keys, light_keys), dtype)
     flat_points = np.ascontiguousarray(points.reshape(n, 3), dtype=dtype)
     flat_normals = np.ascontiguousarray(normals.reshape(n, 3), dtype=dtype)
-    _check_samples(flat_points, flat_normals, leading)
     facing = _front_facing(front_facing, flat_points, flat_normals, eye_array, view_array, model, leading)
     flags = dict(blinn=model.specular == "blinn", local_viewer=model.local_viewer, two_sided=model.two_sided,
                  separate_specular=model.separate_specular, clamp=model.clamp == "final", write_aovs=aovs)
     flag_array = np.array([flags[name] for name in FLAGS], dtype=np.int64)
     samples = (flat_points, flat_normals, ids, facing, eye_array, view_array)
     out, aov_buffer, counters = _run_kernel(samples, table, w, flag_array)
-    _raise_for_counters(counters)
-    if not _all_finite(out, aov_buffer, aovs):
+    _raise_for_counters(counters, samples, leading)
+    if counters[NON_FINITE]:
         raise _overflow_error(samples, table, w, flag_array, light_keys, leading)
     radiance = out.reshape(leading + (3,))
     if not aovs:
@@ -437,6 +432,7 @@ def _front_facing(
             raise InputError(f"expected a bool array of shape {leading}", key="front_facing",
                              value=f"{facing.dtype} {facing.shape}")
         return np.ascontiguousarray(facing.reshape(n))
-    towards_viewer = (eye - points) if model.local_viewer else view
-    dots: np.ndarray = np.einsum("ij,ij->i", normals, np.broadcast_to(towards_viewer, normals.shape))
+    with np.errstate(all="ignore"):  # samples the kernel will refuse may overflow here
+        towards_viewer = (eye - points) if model.local_viewer else view
+        dots: np.ndarray = np.einsum("ij,ij->i", normals, np.broadcast_to(towards_viewer, normals.shape))
     return dots >= 0

@@ -19,8 +19,8 @@ from ..model.light_model import LightModel
 from ..model.lights import AmbientLight, DirectionalLight, PointLight, SpotLight
 from ..model.materials import Material
 
-__all__ = ["AOV_NAMES", "LIGHT_COLUMNS", "WEIGHT_NAMES", "ShadingWeights", "checked_weights", "first_non_finite",
-           "in_dtype", "pack_lights", "rgb_weights"]
+__all__ = ["AOV_NAMES", "LIGHT_COLUMNS", "WEIGHT_NAMES", "ShadingWeights", "checked_weights", "coordinate_limit",
+           "first_non_finite", "in_dtype", "pack_lights", "rgb_weights"]
 
 AOV_NAMES = ("emission", "ambient", "diffuse", "specular")
 """Per-term buffers returned by ``shade(..., aovs=True)``, in this order; they sum to the unclamped total."""
@@ -206,6 +206,11 @@ def in_dtype(arrays: dict[str, np.ndarray], dtype: npt.DTypeLike) -> dict[str, n
     """The arrays, C-contiguous in ``dtype``; values beyond its range become ±inf (no warning)."""
     with np.errstate(over="ignore"):
         return {name: np.ascontiguousarray(array, dtype=dtype) for name, array in arrays.items()}
+
+
+def coordinate_limit(dtype: npt.DTypeLike) -> float:
+    """Largest |coordinate| of a sample, light or eye whose squared distances (up to 12 c²) fit ``dtype``."""
+    return float(np.sqrt(np.finfo(dtype).max / 12))
 
 
 def first_non_finite(arrays: dict[str, np.ndarray]) -> tuple[str, tuple[int, ...]] | None:
