@@ -42,16 +42,14 @@ from __future__ import annotations
 
 import functools
 import math
-import os
-import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
 
 from ._fastmath import like, no_inline, power, prefer_vector_width, select
+from ._threads import map_ranges
 from .weights import COS_CUTOFF, EXPONENT, HAS_SPOT, KC, KL, KQ, POSITIONAL, SX, SY, SZ, X, Y, Z, coordinate_limit
 
 __all__ = ["FLAGS", "KINDS", "NON_FINITE", "REFUSED", "ZERO_ATTENUATION", "light_kinds", "shade_kernel",
@@ -78,9 +76,6 @@ _BLOCK = 128
 
 _TERMS = 4
 """Rows of terms per channel: emission, ambient, diffuse, specular (`AOV_NAMES` order)."""
-
-_TASKS_PER_THREAD = 4
-"""Ranges of blocks per thread of `shade_kernel`'s pool, so that a thread the system holds up delays less."""
 
 
 _U1, _U2, _U3 = np.uint64(1), np.uint64(2), np.uint64(3)
@@ -479,33 +474,6 @@ def light_kinds(lights: np.ndarray) -> tuple[bool, bool, bool]:
     return bool((~positional).any()), bool((positional & ~spot).any()), bool(spot.any())
 
 
-class _Pool:
-    """The threads `shade_kernel` runs its ranges on: a pool of the calling thread's numba thread count."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._executor: ThreadPoolExecutor | None = None
-        self._threads = 0
-        os.register_at_fork(after_in_child=self._forget)  # a forked child has none of its parent's threads
-
-    def _forget(self) -> None:
-        self._lock = threading.Lock()
-        self._executor, self._threads = None, 0
-
-    def executor(self, threads: int) -> ThreadPoolExecutor:
-        """The pool of ``threads`` threads (replacing one of another size)."""
-        with self._lock:
-            if self._executor is None or self._threads != threads:
-                if self._executor is not None:
-                    self._executor.shutdown(wait=False)
-                self._executor = ThreadPoolExecutor(threads, thread_name_prefix="phonglab-shade")
-                self._threads = threads
-            return self._executor
-
-
-_POOL = _Pool()
-
-
 def shade_kernel(
     points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray, front_facing: np.ndarray,
     lights: np.ndarray, w_ambient: np.ndarray, w_diffuse: np.ndarray, w_specular: np.ndarray,
@@ -553,12 +521,6 @@ def shade_kernel(
                  w_specular, emission, global_ambient, shininess, eye, view, limits, flags, out.reshape(-1),
                  aovs.reshape(4, -1))
     n_blocks = (len(material_ids) + _BLOCK - 1) // _BLOCK
-    threads = numba.get_num_threads()
-    tasks = min(n_blocks, threads * _TASKS_PER_THREAD)
-    if threads == 1 or tasks <= 1:
-        return np.array(kernel(0, n_blocks, *arguments, _scratch(dtype)), dtype=np.int64)
-    bounds = [n_blocks * t // tasks for t in range(tasks + 1)]
-    runs = _POOL.executor(threads).map(lambda first, last: kernel(first, last, *arguments, _scratch(dtype)),
-                                       bounds[:-1], bounds[1:])
-    counters: np.ndarray = np.array(list(runs), dtype=np.int64).sum(axis=0)
+    runs = map_ranges(lambda first, last: kernel(first, last, *arguments, _scratch(dtype)), n_blocks)
+    counters: np.ndarray = np.array(runs, dtype=np.int64).sum(axis=0)
     return counters

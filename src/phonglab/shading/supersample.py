@@ -2,7 +2,8 @@
 
 `sample_mean` gives what ``samples.mean(axis=2)`` gives for an (R, W, S, 3) float32 array of the samples
 (0 where a sample hit nothing, the hits' radiance in C order elsewhere), the same float32 sums in the same
-order, without that array or the scatter into it.
+order, without that array or the scatter into it. The loop is serial and releases the GIL; its rows run on
+`phonglab.shading._threads`' pool.
 """
 
 from __future__ import annotations
@@ -10,14 +11,20 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ._threads import map_ranges
+
 __all__ = ["sample_mean"]
 
 
-@numba.njit(parallel=True, cache=True)
-def _sample_mean(mask: np.ndarray, radiance: np.ndarray, starts: np.ndarray, out: np.ndarray) -> None:
-    """Write ``out[r, x]``, the mean of row ``r``'s samples at column ``x``; row r's hits start at starts[r]."""
-    rows, width, count = mask.shape
-    for r in numba.prange(rows):
+@numba.njit(nogil=True, cache=True)
+def _sample_mean(mask: np.ndarray, radiance: np.ndarray, starts: np.ndarray, out: np.ndarray, first: int,
+                 last: int) -> None:  # pragma: no cover (numba)
+    """Write ``out[r, x]``, the mean of row ``r``'s samples at column ``x``, for rows [first, last).
+
+    Row r's hits start at ``starts[r]``.
+    """
+    _, width, count = mask.shape
+    for r in range(first, last):
         j = starts[r]
         for x in range(width):
             red = green = blue = np.float32(0.0)
@@ -49,4 +56,5 @@ def sample_mean(mask: np.ndarray, radiance: np.ndarray | None, out: np.ndarray) 
         return
     per_row = np.count_nonzero(mask.reshape(len(mask), -1), axis=1)
     starts = np.concatenate(([0], np.cumsum(per_row)[:-1])).astype(np.int64)
-    _sample_mean(mask, np.ascontiguousarray(radiance, dtype=np.float32), starts, out)
+    hits = np.ascontiguousarray(radiance, dtype=np.float32)
+    map_ranges(lambda first, last: _sample_mean(mask, hits, starts, out, first, last), len(mask))
