@@ -89,7 +89,7 @@ def srgb_encode(linear: ArrayLike) -> NDArray[np.floating]:
         If ``linear`` holds NaN or infinity.
     """
     values = _unit(linear, "linear")
-    encoded = np.power(values, 1.0 / 2.4)  # in the values' precision (float32 stays float32), then in place
+    encoded: NDArray[np.floating] = np.power(values, 1.0 / 2.4)  # in the values' precision, then in place
     encoded *= 1.055
     encoded -= 0.055
     np.multiply(values, 12.92, out=encoded, where=values <= SRGB_LINEAR_THRESHOLD)

@@ -186,7 +186,8 @@ def _paeth(left: NDArray[np.uint8], up: NDArray[np.uint8], upper_left: NDArray[n
 def _signed_cost(filtered: NDArray[np.uint8]) -> NDArray[np.uint32]:
     """Per row, the sum of the bytes' magnitudes read as signed int8 (what libpng's filter heuristic sums)."""
     magnitude = np.abs(filtered.view(np.int8)).view(np.uint8)  # |-128| wraps to -128, which is 128 as uint8
-    return magnitude.sum(axis=1, dtype=np.uint32)
+    cost: NDArray[np.uint32] = magnitude.sum(axis=1, dtype=np.uint32)
+    return cost
 
 
 def _filter_block(padded: NDArray[np.uint8], bpp: int, out: NDArray[np.uint8]) -> None:
@@ -245,7 +246,7 @@ def _encode(array: NDArray, bits: int, extra: list[tuple[bytes, bytes]]) -> byte
     height, width, _ = array.shape
     samples = array.astype(">u2" if bits == 16 else np.uint8, copy=False)
     rows = np.ascontiguousarray(samples).view(np.uint8).reshape(height, -1)
-    idat = zlib.compress(_filtered_rows(rows, 3 * bits // 8), ZLIB_LEVEL)
+    idat = zlib.compress(_filtered_rows(rows, 3 * bits // 8).data, ZLIB_LEVEL)
     header = struct.pack(">IIBBBBB", width, height, bits, 2, 0, 0, 0)  # colour type 2: RGB
     chunks = [(b"IHDR", header), *extra, (b"IDAT", idat), (b"IEND", b"")]
     return _PNG_SIGNATURE + b"".join(_chunk(kind, data) for kind, data in chunks)
