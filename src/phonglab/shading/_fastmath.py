@@ -42,20 +42,42 @@ class _Select(Protocol):
     def __call__(self, condition: bool | np.bool_, if_true: _R, if_false: _R, /) -> _R: ...
 
 
-def _bitcast_intrinsic(source: types.Type, target: types.Type) -> Callable[[object, types.Type], _Typed | None]:
-    """Make the typing function of an intrinsic that returns the ``target`` scalar with a ``source`` one's bits."""
+def _exponent_mantissa_intrinsic(typingctx: object, x: types.Type) -> _Typed | None:
+    """Return (e, m), float32, with x = m·2^e and m in [1, 2), for a normal float32 x ≥ 0.
 
-    def typer(typingctx: object, x: types.Type) -> _Typed | None:
-        if x != source:
-            return None
+    Read from the IEEE-754 fields with 32-bit integer operations (numba widens int32 arithmetic to int64,
+    which halves the vector width and costs conversions).
+    """
+    if x != types.float32:
+        return None
 
-        def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
-            return builder.bitcast(args[0], context.get_value_type(target))
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+        def constant(value: int) -> Any:
+            return context.get_constant(types.int32, value)
 
-        return target(source), codegen
+        bits = builder.bitcast(args[0], context.get_value_type(types.int32))
+        field = builder.and_(builder.lshr(bits, constant(23)), constant(0xFF))
+        exponent = builder.sitofp(builder.sub(field, constant(127)), context.get_value_type(types.float32))
+        mantissa = builder.bitcast(builder.or_(builder.and_(bits, constant(0x007FFFFF)), constant(0x3F800000)),
+                                   context.get_value_type(types.float32))
+        return context.make_tuple(builder, signature.return_type, (exponent, mantissa))
 
-    typer.__name__ = f"bitcast_{source}_to_{target}"
-    return typer
+    pair = types.UniTuple(types.float32, 2)  # type: ignore[no-untyped-call]
+    return pair(types.float32), codegen
+
+
+def _two_to_intrinsic(typingctx: object, k: types.Type) -> _Typed | None:
+    """Return 2^k, float32, for a float32 k that holds an integer in [−126, 127] (written into the exponent)."""
+    if k != types.float32:
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+        biased = builder.add(builder.fptosi(args[0], context.get_value_type(types.int32)),
+                             context.get_constant(types.int32, 127))
+        return builder.bitcast(builder.shl(biased, context.get_constant(types.int32, 23)),
+                               context.get_value_type(types.float32))
+
+    return types.float32(types.float32), codegen
 
 
 def _select_intrinsic(
@@ -110,8 +132,9 @@ def _no_inline_intrinsic(typingctx: object) -> _Typed:
 
 # numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
 # numba code sees (the builders above describe them in numba's own types).
-_bits_of = cast(Callable[[np.float32], np.int32], intrinsic(_bitcast_intrinsic(types.float32, types.int32)))
-_float_of = cast(Callable[[np.int32], np.float32], intrinsic(_bitcast_intrinsic(types.int32, types.float32)))
+_exponent_mantissa = cast(Callable[[np.float32], tuple[np.float32, np.float32]],
+                          intrinsic(_exponent_mantissa_intrinsic))
+_two_to = cast(Callable[[np.float32], np.float32], intrinsic(_two_to_intrinsic))
 select = cast(_Select, intrinsic(_select_intrinsic))
 prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
 no_inline = cast(Callable[[], None], intrinsic(_no_inline_intrinsic))
@@ -122,10 +145,7 @@ def _power_float32(x: np.float32, y: np.float32) -> np.float32:
     """Return x^y for float32 x ≥ 0, y ≥ 0 from polynomials for log2 and 2^f (see the module docstring)."""
     zero = np.float32(0.0)
     one = np.float32(1.0)
-    bits = _bits_of(x)
-    # x = m·2^e with m in [1, 2)
-    e = np.float32(((bits >> np.int32(23)) & np.int32(0xFF)) - np.int32(127))
-    m = _float_of(np.int32((bits & np.int32(0x007FFFFF)) | np.int32(0x3F800000)))
+    e, m = _exponent_mantissa(x)  # x = m·2^e with m in [1, 2)
     high = m > np.float32(_SQRT2)
     m = select(high, m * np.float32(0.5), m)
     e = select(high, e + one, e)
@@ -141,7 +161,7 @@ def _power_float32(x: np.float32, y: np.float32) -> np.float32:
     f = (z - k) * np.float32(_LN2)
     p = ((((((f * np.float32(1 / 5040) + np.float32(1 / 720)) * f + np.float32(1 / 120)) * f
              + np.float32(1 / 24)) * f + np.float32(1 / 6)) * f + np.float32(0.5)) * f + one) * f + one
-    result = p * _float_of(np.int32((np.int32(k) + np.int32(127)) << np.int32(23)))
+    result = p * _two_to(k)
     result = select((x >= np.float32(1.1754944e-38)) & (z > np.float32(-126.0)), result, zero)
     return select(y > zero, result, one)
 
