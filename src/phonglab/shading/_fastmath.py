@@ -1,10 +1,12 @@
-"""Branch-free, vectorisable x^y for the shading kernel (numba has no vector libm here).
+"""Branch-free, vectorisable x^y for the shading kernel (numba has no vector libm here), and its intrinsics.
 
 ``power(x, y)`` for x ≥ 0, y ≥ 0, with 0^0 = 1. In float32 it is 2^(y·log2 x) with log2 and 2^f from short
-polynomials on the IEEE-754 fields, so the loops that call it vectorise; its relative error is within a
-few float32 ulps of ``x ** y`` (measured in tests/shading/test_fastmath.py). In float64 it is ``x ** y``.
+polynomials on the IEEE-754 fields (read and written with 32-bit integer intrinsics), so the loops that call
+it vectorise once LLVM inlines it; its relative error is within a few float32 ulps of ``x ** y`` (measured in
+tests/shading/test_fastmath.py). In float64 it is ``x ** y``. `select` is a branch-free choice,
+`prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled.
 
-These functions are inlined into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
+These functions are compiled into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
 ``kernel.py`` alone: after editing this file in a source checkout, touch ``kernel.py`` (or clear its
 ``__pycache__``) so the kernel is compiled again.
 """

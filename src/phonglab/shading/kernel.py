@@ -13,29 +13,38 @@ The products R ⊙ I come in as weights (`ShadingWeights`), so RGB and spectral 
 here raises: the kernel counts the samples `phonglab.shading.shade` would refuse, the sample-light pairs
 with a zero attenuation and the non-finite results, and ``shade`` turns the counts into errors.
 
-**Design.** The kernel works on blocks of `_BLOCK` samples. A block's samples are read from the (n, 3)
-arrays (with unsigned indices, so that LLVM vectorises the stride-3 reads and writes with shuffles) into
-per-component rows; then, for each light, one loop of the light's kind writes its three geometric factors
-(att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ) for the block, and one loop adds them, times the weights of
-each material present in the block, into twelve rows of terms (emission, ambient, diffuse, specular × RGB);
-a last loop writes the radiance (and the AOVs). Every loop over samples has no branches and vectorises.
+**Design.** The kernel works on blocks of `_BLOCK` samples held in one scratch array of rows (`_ROWS`). A
+block's points and normals are copied from the (n, 3) arrays into x, y, z rows (with unsigned indices, so that
+LLVM vectorises the stride-3 reads and writes with shuffles), checked, normalised and completed with the
+unit vector to the viewer, σ and the material rows (`_load_block`); then, for each light, one loop of the
+light's kind writes its three factors (att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ) for the block, and one
+loop adds them, times the weights of each material present in the block (a select per material, so a block
+of one material makes one pass), into twelve rows of terms (emission, ambient, diffuse, specular × RGB,
+`_add_light`); `_finish` sums the terms into the radiance, which is copied out (with the AOVs). Every loop
+over samples has no branches and vectorises; the loops over a block's rows have a compile-time trip count
+(a last, partial block repeats its last sample), so LLVM compiles no remainder loops for them.
+
+**Compile time.** Each part is a function of its own, compiled once per process and signature, with no Python
+or C entry point (`_PART`), and marked ``noinline`` (`no_inline`): numba links a callee's code into its
+caller's module, and a loop inlined there would be optimised and compiled to machine code again. The kernel
+allocates nothing (its scratch comes from `_scratch`) and returns its counters as a tuple.
 
 **Variants.** `variant` compiles one kernel per specular model (Phong or Blinn) and set of light kinds present
 (directional, point, spot: a spot light with cut-off 180 is a point light), on first use, and keeps it in
 numba's on-disk cache: only one specular term is computed, a point light never pays the spot factor's power,
-a directional light computes no distance. Each kind's loop is a function of its own (`_point_loop`…), compiled
-once per process for every variant that uses it; the loops of absent light kinds are not compiled. A scene
-compiles only the variant it uses (at most 2 × 7 per dtype exist).
+a directional light computes no distance. Each kind's loop (`_point_loop`…) is compiled once per process for
+every variant that uses it; the loops of absent light kinds are not compiled. A scene compiles only the
+variant it uses (at most 2 × 7 per dtype exist).
 
 **Threads.** The kernel is serial and releases the GIL (``nogil``): `shade_kernel` splits the blocks into
-ranges and runs them on a pool of ``numba.get_num_threads()`` Python threads (``NUMBA_NUM_THREADS`` by default),
+ranges and runs them with `phonglab.shading._threads.map_ranges` on ``numba.get_num_threads()`` threads,
 which compiles in about half the time of numba's ``parallel=True``. Each sample's result depends on nothing
 but its own inputs, so it is the same for any split.
 
 Scalars are annotated ``float``: numba compiles one specialisation per dtype (float32 or float64) from the
 arrays it is given, and the annotations only serve the type checker. numba's on-disk cache is keyed on this
-file: the constants read from `weights` and the inlined `_fastmath` functions are compiled in, so after
-editing those in a source checkout, touch this file (or clear its ``__pycache__``).
+file: the constants read from `weights` and the `_fastmath` functions are compiled in, so after editing those
+in a source checkout, touch this file (or clear its ``__pycache__``).
 """
 
 from __future__ import annotations
