@@ -126,12 +126,35 @@ def test_trace_band_is_the_gbuffer_of_the_camera_rays(camera, objects):
         np.testing.assert_array_equal(getattr(camera_gbuffer, name), getattr(reference, name), err_msg=name)
 
 
+def test_spheres_a_packet_cannot_reach_are_skipped_without_changing_a_hit():
+    """Many small spheres and ellipsoids: the frame path (which skips spheres outside a packet's cone) hits
+    exactly what the G-buffer of the same rays (tested against every sphere) hits."""
+    rng = np.random.default_rng(3)
+    spheres = [Sphere(tuple(rng.uniform(-2.0, 2.0, 3)), float(rng.uniform(0.01, 0.4)),
+                      transform=Transform(rotate=tuple(rng.uniform(0.0, 90.0, 3)),
+                                          scale=tuple(rng.uniform(0.3, 2.0, 3))))
+               for _ in range(40)]
+    camera = PerspectiveCamera((0.2, 0.5, 7.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 45.0)
+    width, height, n = 64, 48, 2
+    tracer = Tracer(spheres)
+    origins, directions = generate_rays(camera, width, height, n)
+    reference = tracer.trace(origins, directions)
+    hits = band_hits(width * height * n * n, width * height)
+    k = tracer.trace_band(camera, width, height, n, 0, height, hits)
+    assert 0.1 < k / reference.mask.size < 0.9
+    np.testing.assert_array_equal(hits.mask, reference.mask.reshape(-1))
+    np.testing.assert_array_equal(hits.P[:k], reference.P[reference.mask].astype(np.float32))
+    np.testing.assert_array_equal(hits.object_id[:k], reference.object_id[reference.mask])
+
+
 _CACHE_PROBE = """
 import json, numpy as np
 from phonglab.geometry.objects import Box, Sphere
-from phonglab.geometry.trace import Tracer, _trace
+from phonglab.geometry._kernel import trace_packets
+from phonglab.geometry.trace import Tracer
 Tracer([Box((0, 0, 0), (1, 1, 1)), Sphere((0, 2, 0), 0.5)]).trace(np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, -1.0]))
-print(json.dumps({"hits": sum(_trace.stats.cache_hits.values()), "misses": sum(_trace.stats.cache_misses.values())}))
+stats = trace_packets.stats
+print(json.dumps({"hits": sum(stats.cache_hits.values()), "misses": sum(stats.cache_misses.values())}))
 """
 
 
