@@ -363,8 +363,14 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
 
 @_jit
 def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambient: np.ndarray,
-               w_diffuse: np.ndarray, w_specular: np.ndarray, rows: np.ndarray) -> None:  # pragma: no cover (numba)
-    """Add light ``k``'s factors (the `_G` rows), times each material's weights, to the rows of terms."""
+               w_diffuse: np.ndarray, w_specular: np.ndarray, sums: int,
+               rows: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Add light ``k``'s factors (the `_GA` rows), times each material's weights, to the rows of terms.
+
+    ``sums`` says how many of them are kept apart: 3 (ambient, diffuse, specular: for AOVs), 2 (ambient plus
+    diffuse, specular: for a separately clamped specular term) or 1 (all three in the ambient rows, the others
+    staying 0). Fewer sums, fewer rows read and written per sample.
+    """
     prefer_vector_width(512)
     no_inline()
     zero = like(rows[0], 0)
@@ -373,11 +379,22 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
         for c in range(3):
             wa, wd, ws = w_ambient[m, k, c], w_diffuse[m, k, c], w_specular[m, k, c]
             ra, rd, rs = _TERM + (3 + c) * _BLOCK, _TERM + (6 + c) * _BLOCK, _TERM + (9 + c) * _BLOCK
-            for j in range(_BLOCK):
-                here = mat[j] == m
-                rows[ra + j] += select(here, rows[_GA + j] * wa, zero)
-                rows[rd + j] += select(here, rows[_GD + j] * wd, zero)
-                rows[rs + j] += select(here, rows[_GS + j] * ws, zero)
+            if sums == 3:
+                for j in range(_BLOCK):
+                    here = mat[j] == m
+                    rows[ra + j] += select(here, rows[_GA + j] * wa, zero)
+                    rows[rd + j] += select(here, rows[_GD + j] * wd, zero)
+                    rows[rs + j] += select(here, rows[_GS + j] * ws, zero)
+            elif sums == 2:
+                for j in range(_BLOCK):
+                    here = mat[j] == m
+                    rows[ra + j] += select(here, rows[_GA + j] * wa + rows[_GD + j] * wd, zero)
+                    rows[rs + j] += select(here, rows[_GS + j] * ws, zero)
+            else:
+                for j in range(_BLOCK):
+                    here = mat[j] == m
+                    rows[ra + j] += select(here, rows[_GA + j] * wa + rows[_GD + j] * wd + rows[_GS + j] * ws,
+                                           zero)
 
 
 @numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
@@ -443,6 +460,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
         n_samples = material_ids.shape[0]
         n_front = material_ids.dtype.type(w_ambient.shape[0] // 2)
         rows, mat, found = scratch
+        sums = 3 if write_aovs else 2 if clamp and separate else 1
         refused = zero_attenuation = non_finite = 0.0
         for b in range(first, last):
             start = b * _BLOCK
@@ -461,7 +479,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
                     zero_attenuation += _spot_blinn(count, rows, light) if blinn else _spot_phong(count, rows, light)
                 elif point:
                     zero_attenuation += _point_blinn(count, rows, light) if blinn else _point_phong(count, rows, light)
-                _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, rows)
+                _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
             non_finite += _finish(count, rows, clamp, separate, write_aovs)
             _interleave(rows[_GA : _GA + 3 * _BLOCK], start, count, out)
             if write_aovs:
