@@ -64,11 +64,11 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
 
     ``scene`` is the Embree scene's handle (0: no triangles), ``scratch`` `trace.Tracer._scratch`'s, ``triangles``
     and ``analytic`` `trace.Tracer`'s packed arrays. A triangle's ``t`` is recomputed in float64 against its
-    plane; a sphere's object-space origin is computed once for rays that share an origin; for a packet of unit
-    camera rays from one origin, a sphere whose bound (`trace._bound`) lies outside the cone of the packet's
-    directions by a margin is not tested (no ray of the packet could hit it: the hits are the same).
+    plane; a sphere's object-space origin is computed once for rays that share an origin. For a perspective
+    camera's rays (unit, from one origin) a sphere is not tested against a packet whose cone of directions
+    misses the sphere's cone (``cones``: `trace.Tracer._cones`) by a margin: no ray of it could hit the sphere.
     """
-    floats, ints, rays, local, culled, xs, ys = scratch  # local: the spheres' view of (last_x, last_y, last_z)
+    floats, ints, rays, local, cones, culled, xs, ys = scratch  # local: the spheres' view of (last_x, last_y, last_z)
     tri_planes, tri_object, tri_faces, tri_normals, tri_smooth = triangles
     spheres, sphere_object, planes, plane_object = analytic
     last_x = last_y = last_z = np.nan
@@ -89,8 +89,7 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
         count = origins.shape[0]
     for start in range(0, count, _PACKET):
         size = _PACKET if count - start > _PACKET else count - start
-        ax = ay = az = 0.0  # the packet's mean direction, and whether its rays share one origin
-        shared = True
+        ax = ay = az = 0.0  # the packet's mean direction
         for i in range(size):
             if origins is None:
                 x = xs[column * n + sx]
@@ -137,13 +136,12 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
             ax += dx
             ay += dy
             az += dz
-            shared = shared and ox == rays[0, 0] and oy == rays[0, 1] and oz == rays[0, 2]
         for i in range(size, _PACKET):
             ints[i] = 0
         if scene:
             _embree.rtc_intersect16(floats.ctypes.data, scene, floats.ctypes.data + _RAYHIT_BYTES,
                                     floats.ctypes.data + _ARGS_BYTES)
-        cull = shared and origins is None and normalise  # camera rays of unit length
+        cull = origins is None and normalise  # a perspective camera's rays: unit, from one origin
         for i in range(size):
             ox = rays[i, 0]
             oy = rays[i, 1]
@@ -160,16 +158,6 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                     local[q, 1] = y
                     local[q, 2] = z
                     local[q, 3] = x * x + y * y + z * z - spheres[q, 15] * spheres[q, 15]
-                    x = spheres[q, 25] - ox  # the cone of directions from o that meet the sphere's bound
-                    y = spheres[q, 26] - oy
-                    z = spheres[q, 27] - oz
-                    length = math.sqrt(x * x + y * y + z * z)
-                    sine = spheres[q, 28] / length
-                    local[q, 8] = sine if sine < 1.0 and local[q, 3] < 1e12 * spheres[q, 15] * spheres[q, 15] else 0.0
-                    local[q, 7] = math.sqrt(1.0 - sine * sine) if local[q, 8] > 0.0 else 0.0
-                    local[q, 4] = x / length
-                    local[q, 5] = y / length
-                    local[q, 6] = z / length
                 last_x = ox
                 last_y = oy
                 last_z = oz
@@ -181,9 +169,9 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                     cosine = c if c < cosine else cosine
                 sine = math.sqrt(1.0 - cosine * cosine) if cosine < 1.0 else 0.0
                 for q in range(sphere_object.shape[0]):
-                    culled[q] = cosine > 0.0 and local[q, 8] > 0.0 and (
-                        (ax * local[q, 4] + ay * local[q, 5] + az * local[q, 6]) / length
-                        < local[q, 7] * cosine - local[q, 8] * sine - 1e-9)
+                    culled[q] = cosine > 0.0 and cones[q, 4] > 0.0 and (
+                        (ax * cones[q, 0] + ay * cones[q, 1] + az * cones[q, 2]) / length
+                        < cones[q, 3] * cosine - cones[q, 4] * sine - 1e-9)
             best = np.inf
             best_object = kind = index = -1
             if scene and ints[_GEOM_ID + i] != _INVALID_ID:

@@ -238,16 +238,38 @@ class Tracer:
             self._scene.close()
             self._scene = None
 
-    def _scratch(self, band: tuple[int, int, int, int, int]) -> tuple[np.ndarray, ...]:
-        """`trace_packets`'s working arrays, for a ``band`` of camera rays (or `_NO_BAND`).
+    def _scratch(self, band: tuple[int, int, int, int, int], origin: np.ndarray | None = None) -> tuple:
+        """`trace_packets`' working arrays, for a ``band`` of camera rays (or `_NO_BAND`).
 
-        A packet, its rays in float64, the spheres' view of their origin, and the image-plane coordinates of
-        the band's sample columns and rows.
+        A packet, its rays in float64, the spheres' view of their origin, their `_cones` from ``origin`` (the
+        camera's, for a perspective camera), a flag for each, and the image-plane coordinates of the band's
+        sample columns and rows.
         """
         width, _, n, _, rows = band
         spheres = len(self._analytic[1])
-        return (*_embree.new_packet(), np.empty((_embree.PACKET, 6)), np.empty((spheres, 9)), np.empty(spheres, bool),
-                np.empty(width * n), np.empty(rows * n))
+        return (*_embree.new_packet(), np.empty((_embree.PACKET, 6)), np.empty((spheres, 4)),
+                self._cones(origin), np.empty(spheres, bool), np.empty(width * n), np.empty(rows * n))
+
+    def _cones(self, origin: np.ndarray | None) -> np.ndarray:
+        """The cones of directions from ``origin`` that meet the spheres' bounds (`_bound`).
+
+        (spheres, 5) float64: each cone's unit axis, cosine and sine; sine 0 where the sphere is not to be
+        skipped (``origin`` None, inside the bound, or more than 10⁶ radii away in object space, where rounding
+        could decide a hit).
+        """
+        spheres = self._analytic[0]
+        cones = np.zeros((len(spheres), 5))
+        if origin is None or not len(spheres):
+            return cones
+        axis = spheres[:, 25:28] - origin
+        distance = np.linalg.norm(axis, axis=1)
+        local = spheres[:, 0:12].reshape(-1, 3, 4) @ np.append(origin, 1.0) - spheres[:, 12:15]
+        sine = spheres[:, 28] / distance
+        skip = (sine < 1.0) & (np.sum(local * local, axis=1) < 1e12 * spheres[:, 15] ** 2)
+        cones[skip, :3] = axis[skip] / distance[skip, None]
+        cones[skip, 3] = np.sqrt(1.0 - sine[skip] ** 2)
+        cones[skip, 4] = sine[skip]
+        return cones
 
     def trace(self, origins, directions) -> GBuffer:
         """Nearest hit of each ray; see :func:`trace`."""
@@ -326,7 +348,9 @@ class Tracer:
             k, the number of hit rays: the rows of ``out.P`` … written.
         """
         band = (width, height, samples, top, rows)
-        return trace_packets(ray_frame(camera), band, None, None, self._handle, self._scratch(band), self._triangles,
+        frame = ray_frame(camera)
+        origin = frame[0][:3, 3] if frame[3] else None  # a perspective camera's rays share its position
+        return trace_packets(frame, band, None, None, self._handle, self._scratch(band, origin), self._triangles,
                       self._analytic, out.mask, out.alpha, out.P, out.N, out.object_id, out.front_facing, None, None,
                       None)
 
