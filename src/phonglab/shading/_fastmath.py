@@ -26,8 +26,12 @@ from numba.np import numpy_support
 __all__ = ["like", "no_inline", "power", "prefer_vector_width", "select"]
 
 _LN2 = 0.6931471805599453
-_TWO_OVER_LN2 = 2.8853900817779268
 _SQRT2 = 1.4142135623730951
+_LOG2_SERIES = tuple(np.float32(c) for c in (
+    1.4426950409152561, -0.7213473515646478, 0.48089821265092714, -0.36069662871204344, 0.28856889618406506,
+    -0.23961904450782778, 0.20457529168160854, -0.19102497952090808, 0.18631209852919658, -0.11020160181369965))
+"""P(u), float32, with log2(1 + u) ≈ u·P(u) on [√½ − 1, √2 − 1]: a Chebyshev least-squares fit of degree 9, within about
+5e-8 (the rounding of float32) of log2 there."""
 
 _R = TypeVar("_R")
 _S = TypeVar("_S", float, np.float32)
@@ -151,12 +155,11 @@ def _power_float32(x: np.float32, y: np.float32) -> np.float32:
     high = m > np.float32(_SQRT2)
     m = select(high, m * np.float32(0.5), m)
     e = select(high, e + one, e)
-    # log2 m = 2/ln 2 · atanh(t), t = (m − 1)/(m + 1), |t| ≤ 0.172
-    t = (m - one) / (m + one)
-    t2 = t * t
-    series = ((((t2 * np.float32(1 / 11) + np.float32(1 / 9)) * t2 + np.float32(1 / 7)) * t2
-               + np.float32(1 / 5)) * t2 + np.float32(1 / 3)) * t2 + one
-    z = y * (e + np.float32(_TWO_OVER_LN2) * t * series)
+    # log2 m = u·P(u), u = m − 1 in [√½ − 1, √2 − 1]: no division (the divider is the loops' bottleneck)
+    u = m - one
+    p0, p1, p2, p3, p4, p5, p6, p7, p8, p9 = _LOG2_SERIES
+    series = ((((((((p9 * u + p8) * u + p7) * u + p6) * u + p5) * u + p4) * u + p3) * u + p2) * u + p1) * u + p0
+    z = y * (e + u * series)
     z = max(z, np.float32(-126.0))
     # 2^z = 2^k · e^(f ln 2), k = round(z), |f| ≤ 1/2
     k = np.floor(z + np.float32(0.5))
