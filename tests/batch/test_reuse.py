@@ -26,6 +26,7 @@ from helpers.batch_sweep import (
     outputs,
 )
 from phonglab.batch import load_jobs, render_job, run
+from phonglab.batch.run import render_groups
 
 SHININESS_EXPOSURE = Path(__file__).resolve().parents[2] / "data" / "jobs" / "shininess_exposure.toml"
 
@@ -86,6 +87,18 @@ class TestTraceKey:
     def test_an_unknown_part_of_the_document_changes_it(self):
         job = load_jobs({"scenes": ["default"]})[0]
         assert dataclasses.replace(job, doc=dict(job.doc, extra=1)).trace_key != job.trace_key
+
+
+@pytest.mark.parametrize("workers, shininess", [
+    (1, [[4, 16, 64, 128]]), (2, [[4, 16], [64, 128]]), (3, [[4], [16], [64, 128]]),
+    (8, [[4], [16], [64], [128]]),  # a render key is never split
+])
+def test_a_trace_group_is_split_among_more_workers_by_render_key(workers, shininess):
+    jobs = load_jobs(SHININESS_EXPOSURE)
+    groups = render_groups(jobs, workers=workers)
+    assert [sorted({j.sweep["materials.teapot.shininess"] for j in g}) for g in groups] == shininess
+    assert [job for group in groups for job in group] == jobs  # every job once, in batch order
+    assert render_groups(jobs, reuse=False, workers=workers) == [(job,) for job in jobs]
 
 
 def test_the_12_job_sweep_is_one_trace_four_shadings_and_the_bytes_of_each_job_alone(alone, tmp_path, monkeypatch):

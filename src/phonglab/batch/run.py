@@ -4,8 +4,9 @@ A run renders the jobs that are neither done nor failed (see `phonglab.batch.man
 renders only the failed ones, ``overwrite`` all of them. Kill a run at any point and start it again: it
 resumes where it stopped. Jobs of one run with the same camera, geometry and picture size (a sweep of
 materials, lights, light model, exposure or display) are traced once, and jobs that differ only in their
-``[output]`` are shaded once (`render_groups`); each job's files are still its own, byte for byte those it gets
-rendered alone, and its record names the jobs whose trace and render it reused (``reused_trace``,
+``[output]`` are shaded once (`render_groups`; with more local workers than such groups, a group is split so
+that each worker has a part, each part traced once); each job's files are still its own, byte for byte those it
+gets rendered alone, and its record names the jobs whose trace and render it reused (``reused_trace``,
 ``reused_render``). ``reuse=False`` renders every job alone instead (traced, shaded and written by itself,
 sharing nothing with any other job).
 """
@@ -31,6 +32,7 @@ from .executors import (
     choose_executor,
     one_line,
     start_local_workers,
+    usable_cores,
 )
 from .jobs import Job, load_jobs
 from .manifest import MANIFEST_NAME, OUTPUT_KINDS, Manifest, verified
@@ -106,17 +108,31 @@ def _plan(jobs: Sequence[Job], latest: Mapping[str, dict[str, Any]], outdir: Pat
     return actions
 
 
-def render_groups(jobs: Sequence[Job], reuse: bool = True) -> list[Group]:
+def render_groups(jobs: Sequence[Job], reuse: bool = True, workers: int = 1) -> list[Group]:
     """The jobs grouped by `Job.trace_key`; without ``reuse``, each job a group of its own.
 
-    Each group is in batch order, the groups in order of their first job.
+    Where that makes fewer groups than ``workers``, groups are split, the one with the most render keys
+    first, into two of about as many render keys each, until every worker has a group or every group is one
+    render key: each part is traced again, but the jobs' shading and encoding (most of a sweep's work once
+    the trace is shared) then run in parallel. Each group is in batch order, the groups in order of their
+    first job.
     """
     if not reuse:
         return [(job,) for job in jobs]
-    groups: dict[str, list[Job]] = {}
+    by_trace: dict[str, list[Job]] = {}
     for job in jobs:
-        groups.setdefault(job.trace_key, []).append(job)
-    return [tuple(group) for group in groups.values()]
+        by_trace.setdefault(job.trace_key, []).append(job)
+    groups = [tuple(group) for group in by_trace.values()]
+    while len(groups) < workers:
+        keys = [list(dict.fromkeys(job.render_key for job in group)) for group in groups]
+        widest = max(range(len(groups)), key=lambda i: len(keys[i]))
+        if len(keys[widest]) < 2:
+            break
+        first = set(keys[widest][: len(keys[widest]) // 2])
+        group = groups.pop(widest)
+        groups += [tuple(job for job in group if job.render_key in first),
+                   tuple(job for job in group if job.render_key not in first)]
+    return sorted(groups, key=lambda group: group[0].index)
 
 
 def _check_destinations(outdir: Path, jobs: Sequence[Job]) -> None:
@@ -224,8 +240,9 @@ def run(
     start_method
         ``"forkserver"`` or ``"spawn"`` for the local workers (default: forkserver where available).
     reuse
-        Trace jobs with the same camera, geometry and picture size once and shade that trace once per render
-        key (False: render every job alone, one trace and one shading per job). The files are the same.
+        Trace jobs with the same camera, geometry and picture size once (once per part where a group is split
+        among local workers) and shade that trace once per render key (False: render every job alone, one trace
+        and one shading per job). The files are the same.
 
     Returns
     -------
@@ -254,7 +271,8 @@ def run(
     to_run = [job for job in job_list if actions[job.name] == "run"]
     if dry_run or not to_run:
         return result
-    groups = render_groups(to_run, reuse)
+    local = workers if workers is not None else usable_cores()
+    groups = render_groups(to_run, reuse, local if scheduler is None and client is None else 1)
     _check_destinations(outdir, to_run)
     executor, outcomes = choose_executor(groups, workers, threads_per_worker, recycle_after, scheduler, client,
                                          start_method)  # connects to a cluster: fails before anything is written
