@@ -10,6 +10,8 @@ llvmpipe through OSMesa. Each image is compared with phonglab's.
     python scripts/bench_shade.py [--width 1920 --height 1080 --lights 8 --kinds point --repeats 7 --json F]
 
 ``--threads`` (default 2) sets ``NUMBA_NUM_THREADS`` and ``LP_NUM_THREADS`` before numba or Mesa load.
+``--compile ROUNDS`` times instead the cold compile of the kernel variants (`measure_compile`; CPU time is
+the steadier number on a shared machine).
 """
 
 from __future__ import annotations
@@ -222,15 +224,69 @@ def measure_shade(repeat: int = 7, width: int = 1920, height: int = 1080, lights
     return result
 
 
+COMPILE_VARIANTS = (("phong", ("spot", "directional", "point"), "float32"), ("phong", ("point",), "float32"),
+                    ("blinn", ("spot", "directional", "point"), "float32"),
+                    ("phong", ("spot", "directional", "point"), "float64"))
+"""The kernel variants `measure_compile` times: (specular model, light kinds, dtype); the first is the default
+scene's."""
+
+_COMPILE_CHILD = """
+import sys, time
+import numpy as np
+import numba
+from phonglab import DirectionalLight, LightModel, Material, PointLight, SpotLight, shade
+numba.njit(lambda a: a[0])(np.ones(1))  # numba's own start-up, which the first kernel of a process pays
+specular, kinds, dtype = sys.argv[1], sys.argv[2].split(","), np.dtype(sys.argv[3])
+make = {"point": lambda: PointLight((0, 1, 2)), "directional": lambda: DirectionalLight((0, -1, -1)),
+        "spot": lambda: SpotLight((0, 1, 2), (0, 0, -1), cutoff=30.0)}
+points = np.zeros((300, 3), dtype)
+normals = np.tile(np.array([0, 0, 1], dtype), (300, 1))
+wall, cpu = time.perf_counter(), time.process_time()
+shade(points, normals, [make[k]() for k in kinds], Material(), LightModel.slides(specular=specular))
+print(time.perf_counter() - wall, time.process_time() - cpu)
+"""
+
+
+def measure_compile(rounds: int = 1) -> list[dict]:
+    """Cold compile time of each of `COMPILE_VARIANTS`: its first ``shade()`` call in a fresh process.
+
+    Each run gets an empty ``NUMBA_CACHE_DIR`` (so nothing is loaded from numba's cache) and pays numba's own
+    start-up before it is timed. Returns, per variant, the smallest wall and CPU time of ``rounds`` runs (s).
+    """
+    import subprocess
+    import tempfile
+
+    results = []
+    for specular, kinds, dtype in COMPILE_VARIANTS:
+        runs = []
+        for _ in range(rounds):
+            with tempfile.TemporaryDirectory(prefix="phonglab-numba-cache-") as cache:
+                done = subprocess.run([sys.executable, "-c", _COMPILE_CHILD, specular, ",".join(kinds), dtype],
+                                      env={**os.environ, "NUMBA_CACHE_DIR": cache}, capture_output=True,
+                                      text=True, check=True)
+            runs.append([float(v) for v in done.stdout.split()])
+        results.append({"specular": specular, "kinds": kinds, "dtype": dtype,
+                        "wall_s": min(w for w, _ in runs), "cpu_s": min(c for _, c in runs)})
+    return results
+
+
 def main() -> None:
     parser = frame_parser(__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--kinds", choices=("point", "mixed"), default="point")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--json", type=Path, help="also write the result here")
+    parser.add_argument("--compile", type=int, metavar="ROUNDS", default=0,
+                        help="instead: the cold compile time of the kernel variants, best of ROUNDS fresh processes")
     args = parser.parse_args()
     os.environ.setdefault("NUMBA_NUM_THREADS", str(args.threads))  # before numba and Mesa load
     os.environ.setdefault("LP_NUM_THREADS", str(args.threads))
+    if args.compile:
+        print(f"kernel variants, first shade() call with an empty numba cache, best of {args.compile}:")
+        for entry in measure_compile(args.compile):
+            print(f"  {entry['specular']:5s} {'+'.join(entry['kinds']):24s} {entry['dtype']:7s} "
+                  f"{entry['wall_s']:5.2f} s wall, {entry['cpu_s']:5.2f} s CPU")
+        return
     result = measure_shade(args.repeats, args.width, args.height, args.lights, args.kinds)
     pixel_lights = args.width * args.height * args.lights
     print(f"shade {args.width}x{args.height} float32, {args.lights} {args.kinds} lights (slides), "
