@@ -159,10 +159,11 @@ def _point_loop(blinn: bool) -> Callable[..., float]:
     """Compile-on-first-call the loop of a point light (``blinn``: the specular model, a closure constant)."""
 
     @_jit
-    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
         """Write the factors att, att·(n·d), att·f·(r·v)^σ into the `_G` rows.
 
-        Returns the zero attenuations among the block's first ``count`` samples.
+        Returns the zero attenuations among the block's samples (its padding, whose position is NaN, has
+        none).
         """
         prefer_vector_width(512)  # AVX-512's registers where the CPU has them
         no_inline()
@@ -177,7 +178,7 @@ def _point_loop(blinn: bool) -> Callable[..., float]:
                 att, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
                 rows[_VX + j], rows[_VY + j], rows[_VZ + j],
                 rows[_SIGMA + j], blinn)
-            zero_attenuation += select(bad & (j < count), one, zero)
+            zero_attenuation += select(bad, one, zero)
         return float(zero_attenuation)
 
     return loop
@@ -187,7 +188,7 @@ def _spot_loop(blinn: bool) -> Callable[..., float]:
     """As `_point_loop`, times spot = (−s·d)^τ inside the cone (cos ≥ cos δ), 0 outside."""
 
     @_jit
-    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
         """Write the factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ; return the zero attenuations."""
         prefer_vector_width(512)
         no_inline()
@@ -206,7 +207,7 @@ def _spot_loop(blinn: bool) -> Callable[..., float]:
                 scale, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
                 rows[_VX + j], rows[_VY + j], rows[_VZ + j],
                 rows[_SIGMA + j], blinn)
-            zero_attenuation += select(bad & (j < count), one, zero)
+            zero_attenuation += select(bad, one, zero)
         return float(zero_attenuation)
 
     return loop
@@ -216,7 +217,7 @@ def _directional_loop(blinn: bool) -> Callable[..., float]:
     """The loop of a directional light: factors 1, n·d, f·(r·v)^σ (d: its unit vector towards the light)."""
 
     @_jit
-    def loop(count: int, rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
+    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
         """Write the factors into the `_G` rows; return 0 (no attenuation to be zero)."""
         prefer_vector_width(512)
         no_inline()
@@ -279,10 +280,10 @@ def _load_block(
 ) -> float:  # pragma: no cover (numba)
     """Copy samples [start, start + count) of the flat (3n,) arrays into the rows; count refusals.
 
-    The rest of the block repeats the last sample. Writes positions, unit (and for back faces flipped)
-    normals, the unit vector to the viewer, the material rows (``mat``, a back face's counted from
-    ``n_front``) and σ. A sample that is not finite or has a zero
-    normal is shaded black (its normal and position written as 0). Returns how many of the ``count`` samples
+    The rest of the block repeats the last sample, but for its position, NaN. Writes positions, unit (and
+    for back faces flipped) normals, the unit vector to the viewer, the material rows (``mat``, a back face's
+    counted from ``n_front``) and σ. A sample that is not finite or has a zero normal is shaded black (its
+    normal and position written as 0). Returns how many of the ``count`` samples
     lie outside ``limits`` (coordinate limit, then the range of the normals' squared length).
     """
     prefer_vector_width(512)
@@ -322,6 +323,9 @@ def _load_block(
         rows[_VZ + j] = select(local_viewer, ez * inverse, view_z)
     for j in range(_BLOCK):  # a loop of its own: a gather keeps the loop above from vectorising
         rows[_SIGMA + j] = shininess[mat[j]]
+    nan = like(eye[0], math.nan)
+    for j in range(count, _BLOCK):  # the padding's distance to a light is NaN: never a zero attenuation
+        rows[_PX + j] = nan
     return float(refused)
 
 
@@ -472,13 +476,13 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
                 light = lights[k]
                 if directional and light[POSITIONAL] == 0:
                     if blinn:
-                        _directional_blinn(count, rows, light)
+                        _directional_blinn(rows, light)
                     else:
-                        _directional_phong(count, rows, light)
+                        _directional_phong(rows, light)
                 elif spot and light[HAS_SPOT] != 0:
-                    zero_attenuation += _spot_blinn(count, rows, light) if blinn else _spot_phong(count, rows, light)
+                    zero_attenuation += _spot_blinn(rows, light) if blinn else _spot_phong(rows, light)
                 elif point:
-                    zero_attenuation += _point_blinn(count, rows, light) if blinn else _point_phong(count, rows, light)
+                    zero_attenuation += _point_blinn(rows, light) if blinn else _point_phong(rows, light)
                 _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
             non_finite += _finish(count, rows, clamp, separate, write_aovs)
             _interleave(rows[_GA : _GA + 3 * _BLOCK], start, count, out)
