@@ -2,8 +2,10 @@
 
 phonglab's `phonglab.shading.kernel.shade_kernel` compiles one variant per combination of flags and light
 kinds; this is the single kernel it replaced (commit 19fadcf's ``shading/kernel.py``, unchanged but for its
-imports), kept so that tests can compare the two on random inputs. Same arguments and result as
-`phonglab.shading.kernel.shade_kernel`.
+imports), kept so that tests can compare the two on random inputs. Same arguments as
+`phonglab.shading.kernel.shade_kernel`; its counters are those of the time (bad inputs, zero normals, zero
+attenuations: `BAD_INPUT`…), where today's kernel counts refused samples, zero attenuations and non-finite
+results.
 """
 
 from __future__ import annotations
