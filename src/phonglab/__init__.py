@@ -7,7 +7,6 @@ everything `phonglab.model` exports) with numpy, `shade` and the other shading n
 """
 
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # what the names below resolve to, for type checkers
@@ -20,10 +19,7 @@ if TYPE_CHECKING:  # what the names below resolve to, for type checkers
     from .scene import OutputSettings, RenderSettings, Scene, load_scene, scene_from_dict  # noqa: F401
     from .shading import AOV_NAMES, ShadingWeights, shade  # noqa: F401
 
-try:
-    __version__ = version("phonglab")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+from ._version import __version__ as __version__
 
 _LAZY = {"shade": "shading", "ShadingWeights": "shading", "AOV_NAMES": "shading",
          **dict.fromkeys(("Scene", "RenderSettings", "OutputSettings", "load_scene", "scene_from_dict"), "scene"),

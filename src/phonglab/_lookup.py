@@ -6,7 +6,6 @@ The exact name, then the case-insensitive name or alias, else an `InputError` th
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable, Mapping
 from typing import TypeVar
 
@@ -19,6 +18,8 @@ _T = TypeVar("_T")
 
 def close_matches(name: str, candidates: Iterable[str], n: int = 3) -> list[str]:
     """The up to ``n`` ``candidates`` closest to ``name``, compared case-insensitively, best first."""
+    import difflib  # only once a name is wrong: every command imports this module
+
     by_folded: dict[str, str] = {}
     for candidate in candidates:
         by_folded.setdefault(candidate.casefold(), candidate)
