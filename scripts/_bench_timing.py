@@ -13,8 +13,11 @@ import tempfile
 import time
 from pathlib import Path
 
-USER_ENVIRONMENT = dict(os.environ)
-"""The environment the benchmark was started with: what `phonglab render` and `phonglab batch` run under."""
+USER_ENVIRONMENT = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
+USER_ENVIRONMENT["PYTHONPYCACHEPREFIX"] = str(Path(tempfile.gettempdir()) / "phonglab-bench-bytecode")
+"""The environment the benchmark was started with: what `phonglab render`, `phonglab batch` and the peer
+processes run under, except that their bytecode is kept (in a private cache, whatever
+``PYTHONDONTWRITEBYTECODE`` says), as an installed package and its peers have their ``.pyc`` files."""
 
 
 def mesa_required() -> bool:
