@@ -370,7 +370,8 @@ def trace(objects: Sequence[SceneObject] | Tracer, origins, directions) -> GBuff
     Returns
     -------
     GBuffer
-        Arrays with the rays' leading shape ``(...)``. Hits require ``t > 0``.
+        Arrays with the rays' leading shape ``(...)``. Hits require ``t > 0`` (``t ≥ 0`` on triangles: Embree's
+        tnear 0).
     """
     tracer = objects if isinstance(objects, Tracer) else Tracer(objects)
     return tracer.trace(origins, directions)
