@@ -19,10 +19,11 @@ LLVM vectorises the stride-3 reads and writes with shuffles), checked, normalise
 unit vector to the viewer, σ and the material rows (`_load_block`); then, for each light, one loop of the
 light's kind writes its three factors (att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ) for the block, and one
 loop adds them, times the weights of each material present in the block (a select per material, so a block
-of one material makes one pass), into twelve rows of terms (emission, ambient, diffuse, specular × RGB,
-`_add_light`); `_finish` sums the terms into the radiance, which is copied out (with the AOVs). Every loop
-over samples has no branches and vectorises; the loops over a block's rows have a compile-time trip count
-(a last, partial block repeats its last sample), so LLVM compiles no remainder loops for them.
+of one material makes one pass), into twelve rows of terms (emission, ambient, diffuse, specular × RGB;
+without AOVs, the light terms go into fewer sums: `_add_light`); `_finish` sums the terms into the radiance,
+which is copied out (with the AOVs). Every loop over samples has no branches and vectorises; the loops over
+a block's rows have a compile-time trip count (a last, partial block is padded), so LLVM compiles no
+remainder loops for them.
 
 **Compile time.** Each part is a function of its own, compiled once per process and signature, with no Python
 or C entry point (`_PART`), and marked ``noinline`` (`no_inline`): numba links a callee's code into its
@@ -74,8 +75,9 @@ KINDS = ("directional", "point", "spot")
 REFUSED, ZERO_ATTENUATION, NON_FINITE = range(3)
 """Indices of the counters `shade_kernel` returns: samples that ``shade`` refuses (a point not finite or beyond
 ±`coordinate_limit`, a normal not finite or whose squared length is not a normal number of the dtype),
-sample-light pairs whose attenuation's denominator is ≤ 0, and samples with a non-finite radiance (or AOV, when
-written). A sample whose point or normal is not finite, or whose normal is zero, is shaded black."""
+sample-light pairs whose attenuation's denominator is ≤ 0, and radiance values (one per channel) that are not
+finite or, when AOVs are written, have a term that is not. A sample whose point or normal is not finite, or whose
+normal is zero, is shaded black."""
 
 _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 """LLVM fast-math flags of the kernel (no ``nnan``/``ninf``: non-finite samples are detected, not assumed away)."""
