@@ -546,6 +546,8 @@ def shade_kernel(
     numpy.ndarray
         (3,) int64 counters, indices `REFUSED`, `ZERO_ATTENUATION`, `NON_FINITE`.
     """
+    if not (out.flags.c_contiguous and aovs.flags.c_contiguous):  # written through flat views
+        raise ValueError("shade_kernel: out and aovs must be C-contiguous")
     kernel = variant(bool(flags[_BLINN]), *light_kinds(lights))
     dtype = out.dtype
     info = np.finfo(dtype)
