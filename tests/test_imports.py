@@ -45,7 +45,7 @@ def test_imports_load_no_heavy_module(code):
      {"numba", "embreex"}),
     ("import numpy as np\nfrom phonglab.geometry import Sphere, trace\n"
      "trace([Sphere((0, 0, 0), 1.0)], np.array([[0.0, 0.0, 5.0]]), np.array([[0.0, 0.0, -1.0]]))",
-     {"numba"}),
+     {"numba", "embreex"}),  # the one trace kernel links Embree's rtcIntersect16, from the library embreex ships
 ])
 def test_features_load_only_their_dependency(code, loaded):
     assert heavy_modules_after(code) == loaded
