@@ -149,3 +149,33 @@ class TestLightKinds:
         info = kernel.variant.cache_info()
         assert (info.misses, info.hits, info.currsize) == (1, 1, 1)
         assert kernel.variant(False, False, True, False).signatures  # Phong; point lights only
+
+
+class TestBlocksAndThreads:
+    def test_a_sample_is_shaded_the_same_in_any_block_and_on_any_number_of_threads(self):
+        import numba
+
+        rng = np.random.default_rng(SEED)
+        arguments = random_arguments(rng, ("point", "spot", "directional"), flags(local_viewer=True), np.float32,
+                                     n=1000)
+        threads = numba.get_num_threads()
+        try:
+            numba.set_num_threads(1)
+            one = outputs(shade_kernel, arguments, np.float32)
+        finally:
+            numba.set_num_threads(threads)
+        every = outputs(shade_kernel, arguments, np.float32)
+        head = outputs(shade_kernel, [a[:301] for a in arguments[:4]] + arguments[4:], np.float32)  # a partial block
+        np.testing.assert_array_equal(every[0], one[0])
+        np.testing.assert_array_equal(head[0], every[0][:301])
+        np.testing.assert_array_equal(every[2], one[2])
+
+    def test_refused_samples_and_non_finite_values_are_counted(self):
+        rng = np.random.default_rng(SEED)
+        arguments = random_arguments(rng, ("point",), flags(local_viewer=True), np.float32, n=300)
+        arguments[0][7] = np.nan
+        arguments[1][200] = 0.0
+        arguments[5][:, :, 0] = np.finfo(np.float32).max  # ambient weights: the red channel overflows
+        counters = outputs(shade_kernel, arguments, np.float32)[2]
+        assert counters[kernel.REFUSED] == 2
+        assert counters[kernel.NON_FINITE] > 0
