@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import multiprocessing
 import os
 import re
 import socket
@@ -37,6 +36,7 @@ from typing import Any
 from .. import __version__
 from .._batch_defaults import DEFAULT_RECYCLE_AFTER
 from .._validate import as_integer
+from .._worker_start import start_local_workers, worker_context
 from .jobs import Job
 from .manifest import OUTPUT_KINDS
 
@@ -288,40 +288,6 @@ def _running(pid: int) -> bool:
     return state not in (b"Z", b"X")
 
 
-def _mp_context(name: str | None):
-    """The worker start method.
-
-    Forkserver where the platform has it (the forkserver imports phonglab and prepares numba once,
-    `phonglab.batch._warm`), else spawn; never fork, which the compiled kernels' thread pools do not survive.
-    """
-    if name is None:
-        name = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    if name == "fork":
-        raise ValueError("the fork start method is not supported (use forkserver or spawn)")
-    context = multiprocessing.get_context(name)
-    if name == "forkserver":
-        context.set_forkserver_preload(["phonglab.batch", "phonglab.batch._warm"])
-    return context
-
-
-def start_local_workers(start_method: str | None) -> None:
-    """Start the forkserver of the local workers now, so that it prepares itself while this process goes on.
-
-    (The batch starts it before reading the jobs file: the forkserver's imports and numba's preparation,
-    about 1 s, then run beside the validation of every job on a second core.) Does nothing for the spawn
-    start method.
-
-    Raises
-    ------
-    ValueError
-        For the fork start method (`_mp_context`).
-    """
-    if _mp_context(start_method).get_start_method() == "forkserver":
-        from multiprocessing import forkserver
-
-        forkserver.ensure_running()
-
-
 def _local_pool(groups: Sequence[Group], workers: int, threads: int, recycle_after: int | None,
                 start_method: str | None) -> Outcomes:
     """Render in ``workers`` processes, replaced by fresh ones every ``workers × recycle_after`` groups.
@@ -334,7 +300,7 @@ def _local_pool(groups: Sequence[Group], workers: int, threads: int, recycle_aft
     rendered again one per pool, so that a job that kills its worker by itself is recorded as failed (with
     the jobs that share its render), and the groups not yet started go on in a new generation.
     """
-    context = _mp_context(start_method)
+    context = worker_context(start_method)
     size = workers * recycle_after if recycle_after is not None else len(groups)
     queue = list(groups)
     while queue:
