@@ -391,9 +391,30 @@ def render(
     """
     check_memory(scene, aovs=aovs, keep_samples=keep_samples)
     height = scene.render.height
-    traced = trace_scene(scene, aovs=aovs, progress=_offset(progress, 0, height))
+    with ThreadPoolExecutor(1) as beside:
+        loaded = beside.submit(_load_shading, scene, aovs or keep_samples)
+        traced = trace_scene(scene, aovs=aovs, progress=_offset(progress, 0, height))
+        loaded.result()
     return shade_scene(scene, traced, aovs=aovs, keep_samples=keep_samples,
                        progress=_offset(progress, height, height))
+
+
+def _load_shading(scene: Scene, with_terms: bool) -> None:
+    """Load the kernels `shade_scene` runs for ``scene`` from numba's cache (or compile them), on no samples.
+
+    `render` runs this beside `trace_scene`, so that loading the shading variant and the supersample mean (about
+    a quarter of a second) or their first compilation overlaps the tracing instead of following it. The
+    variant depends only on the light kinds, the light model and the dtype, so the scene's materials stand in
+    for its material pairs.
+    """
+    if not scene.objects:
+        return
+    camera = scene.camera
+    nothing = np.empty((0, 3), np.float32)
+    shade(nothing, nothing, scene.lights, [m for _, m in scene.materials], scene.render.model, eye=camera.position,
+          view_direction=tuple(-c for c in camera.view_direction), aovs=with_terms,
+          material_ids=np.empty(0, np.int32), front_facing=np.empty(0, bool))
+    sample_mean(np.zeros((1, 1, 1), bool), nothing, np.empty((1, 1, 3), np.float32))
 
 
 def _offset(progress: Callable[[int, int], None] | None, offset: int,
