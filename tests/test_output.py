@@ -9,7 +9,7 @@ import OpenImageIO as oiio
 import pytest
 
 from phonglab.io.exr import read_exr
-from phonglab.output import write_outputs
+from phonglab.output import encode_outputs, write_outputs
 from phonglab.render import render
 from phonglab.scene.load import scene_from_dict
 
@@ -168,3 +168,10 @@ class TestExrThreads:
         finally:
             OpenEXR.set_global_thread_count(before)
         assert every == one
+
+
+@pytest.mark.parametrize("output", [{}, {"exr": {"half": True}, "aovs": "parts"}])
+def test_encode_outputs_gives_the_bytes_write_outputs_writes(tmp_path, output):
+    the_scene = scene(**output)
+    result, exr, png = written(tmp_path, the_scene)
+    assert encode_outputs(the_scene, result) == (exr.read_bytes(), png.read_bytes())

@@ -39,7 +39,7 @@ from .display import quantize, to_display
 from .display.composite import background_attribute, read_picture
 from .display.transforms import output_colour_space
 from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
-from .io.atomic import atomic_files
+from .io.atomic import atomic_files, scratch_file
 from .io.exr import write_exr
 from .io.png import DISPLAY_TAGS, encode_png, write_png_bytes
 from .metadata import display_metadata, metadata, metadata_of
@@ -49,8 +49,8 @@ from .spaces import WorkingSpace, working_space
 if TYPE_CHECKING:  # the renderer (numba) loads with the first render, not for re-displaying an EXR
     from .render import RenderResult
 
-__all__ = ["DATA_LAYERS", "Radiance", "display_png", "output_paths", "png_bytes", "png_tag", "provenance",
-           "read_radiance", "write_display", "write_outputs"]
+__all__ = ["DATA_LAYERS", "Radiance", "display_png", "encode_outputs", "output_paths", "png_bytes", "png_tag",
+           "provenance", "read_radiance", "write_display", "write_outputs"]
 
 DATA_LAYERS = ("N", "P", "Z")
 """AOV layers that hold data, not colour: stored as float32 even in a half-float EXR."""
@@ -84,35 +84,75 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     transform converts to the display's primaries (Bradford adaptation where the whites differ). Both files
     are written to temporary names and renamed into place together; if either fails, neither is, and an
     output folder this call created is removed again. The PNG is made in a second thread while this one
-    writes the EXR.
+    writes the EXR. The files are the bytes `encode_outputs` returns.
 
     Returns the two paths. ``outdir`` is created if needed.
     """
-    from .render import AOV_LAYERS  # loaded already: ``result`` is a render's
-
-    outdir = Path(outdir)
-    exr_path, png_path = output_paths(scene, outdir)
-    attributes = provenance(scene)
-    settings = scene.output
-    space = working_space(scene.render.colour_space)
-    tag = png_tag(settings)  # rejects an unknown OpenColorIO display or view before any work
-    layers = {"A": (result.alpha, None),
-              **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
-    exr_attributes = {**attributes, **background_attribute(result.background)}
-    matrices = {"worldToCamera": exr_world_to_camera(scene.camera),
-                "worldToNDC": exr_world_to_ndc(scene.camera, scene.render.width, scene.render.height)}
-
-    def exr(tmp: Path) -> None:
-        _compress_in_parallel()
-        write_exr(tmp, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
-                  chromaticities=space.chromaticities, interop_id=space.interop_id, attributes=exr_attributes,
-                  matrices=matrices, layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
-
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png") as thread:
-        png = thread.submit(lambda: _display_png(result.over_background(), space, settings, attributes, tag))
-        written = atomic_files(outdir, {exr_path.name: exr,
-                                        png_path.name: lambda tmp: write_png_bytes(tmp, png.result())})
+    exr_path, png_path = output_paths(scene, Path(outdir))
+    with _Encoder(scene, result) as encoder:
+        written = atomic_files(exr_path.parent, {exr_path.name: encoder.write_exr,
+                                                 png_path.name: lambda tmp: write_png_bytes(tmp, encoder.png())})
     return written[exr_path.name], written[png_path.name]
+
+
+def encode_outputs(scene: Scene, result: RenderResult) -> tuple[bytes, bytes]:
+    """The bytes of the EXR and the PNG `write_outputs` writes for ``result``, without writing them anywhere.
+
+    (The EXR library writes to a path: the EXR goes through a scratch file, `phonglab.io.atomic.scratch_file`,
+    neither fsynced nor kept.) The PNG is made in a second thread while this one encodes the EXR.
+
+    Returns
+    -------
+    tuple of bytes
+        The EXR file and the PNG file.
+    """
+    with _Encoder(scene, result) as encoder, scratch_file(".exr") as tmp:
+        encoder.write_exr(tmp)
+        return tmp.read_bytes(), encoder.png()
+
+
+class _Encoder:
+    """A render's two files: `write_exr` writes the EXR to a path, `png` the PNG's bytes, made in a second thread.
+
+    A context manager: the PNG's thread starts on entering, after the colour tag is checked (an unknown
+    OpenColorIO display or view is rejected before any work), and is joined on leaving.
+    """
+
+    def __init__(self, scene: Scene, result: RenderResult) -> None:
+        self.scene = scene
+        self.result = result
+        self.attributes = provenance(scene)
+        self.space = working_space(scene.render.colour_space)
+        self.tag = png_tag(scene.output)
+        self.thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png")
+
+    def __enter__(self) -> _Encoder:
+        self.thread.__enter__()
+        self._png = self.thread.submit(lambda: _display_png(self.result.over_background(), self.space,
+                                                            self.scene.output, self.attributes, self.tag))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.thread.__exit__(*exc)
+
+    def png(self) -> bytes:
+        """The PNG file's bytes (waits for its thread)."""
+        return self._png.result()
+
+    def write_exr(self, path: Path) -> None:
+        """Write the EXR to ``path`` (`phonglab.io.exr.write_exr`, OpenEXR's threads compressing)."""
+        from .render import AOV_LAYERS  # loaded already: ``result`` is a render's
+
+        scene, result, settings = self.scene, self.result, self.scene.output
+        layers = {"A": (result.alpha, None),
+                  **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
+        matrices = {"worldToCamera": exr_world_to_camera(scene.camera),
+                    "worldToNDC": exr_world_to_ndc(scene.camera, scene.render.width, scene.render.height)}
+        _compress_in_parallel()
+        write_exr(path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
+                  chromaticities=self.space.chromaticities, interop_id=self.space.interop_id,
+                  attributes={**self.attributes, **background_attribute(result.background)}, matrices=matrices,
+                  layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
 
 
 def _compress_in_parallel() -> None:

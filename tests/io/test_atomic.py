@@ -12,7 +12,15 @@ from pathlib import Path
 
 import pytest
 
-from phonglab.io.atomic import atomic_output, atomic_write, remove_stale_temporaries, temporary_prefix
+import phonglab.io.atomic as atomic
+from phonglab.io.atomic import (
+    atomic_files,
+    atomic_output,
+    atomic_write,
+    remove_stale_temporaries,
+    scratch_file,
+    temporary_prefix,
+)
 
 
 def _listing(directory: Path) -> list[str]:
@@ -225,3 +233,23 @@ class TestErrorsNameTheDestination:
         with pytest.raises(FileNotFoundError) as info:
             atomic_write(tmp_path / "missing" / "a.txt", lambda tmp: None)
         assert info.value.filename == str(tmp_path / "missing" / "a.txt")
+
+
+class TestAtomicFiles:
+    def test_each_file_is_fsynced_and_the_folder_once_after_the_renames(self, tmp_path, monkeypatch):
+        synced = []
+        monkeypatch.setattr(atomic, "_fsync_file", lambda path: synced.append(("file", path.parent)))
+        monkeypatch.setattr(atomic, "_fsync_directory",
+                            lambda folder: synced.append(("folder", sorted(os.listdir(folder)))))
+        atomic_files(tmp_path, {"a.exr": lambda tmp: tmp.write_bytes(b"a"), "a.png": lambda tmp: tmp.write_bytes(b"p")})
+        assert synced == [("file", tmp_path), ("file", tmp_path), ("folder", ["a.exr", "a.png"])]
+
+
+class TestScratchFile:
+    def test_an_atomic_writer_writes_it_in_place_and_it_is_removed_afterwards(self, tmp_path):
+        with scratch_file(".bin") as scratch:
+            assert scratch.name.endswith(".bin") and scratch.read_bytes() == b""
+            atomic_write(scratch, lambda tmp: tmp.write_bytes(b"payload"))
+            assert scratch.read_bytes() == b"payload"
+            assert [p.name for p in scratch.parent.iterdir() if p.name.startswith(f".{scratch.name}")] == []
+        assert not scratch.exists()

@@ -79,10 +79,11 @@ def render_job(job: Job) -> dict[str, Any]:
 def render_group(group: Group) -> list[dict[str, Any]]:
     """Trace a group's scene once, shade it once per render key; return each job's encoded files (or the error).
 
-    Runs wherever the group runs (a local worker process, a Dask worker, or this process); it writes nothing
-    outside a private temporary folder. Renders are serialised within a process (a Dask worker's threads
-    would otherwise launch the parallel kernels concurrently). Each job's files are those it would get
-    rendered alone: its own scene (provenance, output settings) and its render key's one radiance.
+    Runs wherever the group runs (a local worker process, a Dask worker, or this process); it writes no file
+    but a scratch file while it encodes an EXR (`phonglab.output.encode_outputs`). Renders are serialised
+    within a process (a Dask worker's threads would otherwise launch the parallel kernels concurrently). Each
+    job's files are those it would get rendered alone: its own scene (provenance, output settings) and its
+    render key's one radiance.
 
     Parameters
     ----------
@@ -157,10 +158,9 @@ def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> dict[
 
     Returns kind → file bytes and fills in ``timings`` (s).
     """
-    import tempfile
     from pathlib import Path
 
-    from ..output import write_outputs
+    from ..output import encode_outputs
     from ..render import shade_scene, trace_scene
     from ..scene import scene_from_dict
 
@@ -172,9 +172,7 @@ def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> dict[
     rendered = shared.get(job.render_key, lambda: shade_scene(scene, traced, aovs=job.aovs), timings,
                           "shade")
     start = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="phonglab-batch-") as tmp:
-        paths = dict(zip(OUTPUT_KINDS, write_outputs(scene, rendered, tmp), strict=True))
-        files = {kind: paths[kind].read_bytes() for kind in OUTPUT_KINDS}
+    files = dict(zip(OUTPUT_KINDS, encode_outputs(scene, rendered), strict=True))
     timings["encode"] = time.perf_counter() - start
     return files
 

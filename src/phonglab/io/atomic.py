@@ -30,7 +30,8 @@ try:
 except ImportError:  # Windows: no flock, so no removal of stale temporaries
     fcntl = None
 
-__all__ = ["atomic_files", "atomic_output", "atomic_write", "remove_stale_temporaries", "temporary_prefix"]
+__all__ = ["atomic_files", "atomic_output", "atomic_write", "remove_stale_temporaries", "scratch_file",
+           "temporary_prefix"]
 
 
 _NAME_MAX = 255
@@ -198,8 +199,7 @@ def _fsync_directory(directory: Path) -> None:
         os.close(fd)
 
 
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_output(path: str | os.PathLike[str]) -> contextlib.AbstractContextManager[Path]:
     """Yield a temporary path next to ``path`` and rename it into place on success.
 
     Parameters
@@ -240,7 +240,12 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     >>> with atomic_output("out.txt") as tmp:  # doctest: +SKIP
     ...     tmp.write_text("complete contents")
     """
-    destination = Path(path)
+    return _atomic_output(Path(path), sync_folder=True)
+
+
+@contextlib.contextmanager
+def _atomic_output(destination: Path, sync_folder: bool) -> Iterator[Path]:
+    """`atomic_output` of ``destination``; the folder is fsynced after the rename only with ``sync_folder``."""
     if destination in _OPEN_TEMPORARIES:
         yield destination
         return
@@ -265,7 +270,8 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     finally:
         _OPEN_TEMPORARIES.discard(tmp)
         os.close(fd)
-    _fsync_directory(directory)
+    if sync_folder:
+        _fsync_directory(directory)
 
 
 def _about(error: OSError, destination: Path, tmp: Path | None = None) -> OSError:
@@ -310,9 +316,9 @@ def atomic_files(folder: str | os.PathLike[str], writers: Mapping[str, Callable[
     """Write every file of ``writers`` into ``folder``, or none of them.
 
     Each ``writers[name](tmp)`` writes the complete file to a temporary path next to ``folder / name``. Only
-    when every writer has succeeded are the files renamed into place; if one raises, every temporary file is
-    removed, existing files are left as they were, the folders this call created are removed again, and the
-    exception propagates.
+    when every writer has succeeded are the files renamed into place (each file fsynced first, the folder
+    once after the last rename); if one raises, every temporary file is removed, existing files are left as
+    they were, the folders this call created are removed again, and the exception propagates.
 
     Parameters
     ----------
@@ -332,10 +338,36 @@ def atomic_files(folder: str | os.PathLike[str], writers: Mapping[str, Callable[
     try:
         with contextlib.ExitStack() as stack:
             for name, write in writers.items():
-                write(stack.enter_context(atomic_output(folder / name)))
+                write(stack.enter_context(_atomic_output(folder / name, sync_folder=False)))
     except BaseException:
         for path in missing:
             with contextlib.suppress(OSError):
                 path.rmdir()
         raise
+    _fsync_directory(folder)
     return {name: folder / name for name in writers}
+
+
+@contextlib.contextmanager
+def scratch_file(suffix: str = "") -> Iterator[Path]:
+    """Yield an empty temporary file in the system's temporary folder; it is removed when the block ends.
+
+    For a file wanted as bytes from a writer that only takes a path (read it back inside the block). The file
+    counts as a temporary this process is writing, so an atomic writer called on it writes it in place: no
+    rename and no fsync, as nothing is kept.
+
+    Parameters
+    ----------
+    suffix : str, optional
+        The end of its name (``".exr"``).
+    """
+    fd, name = tempfile.mkstemp(prefix="phonglab-scratch-", suffix=suffix)
+    os.close(fd)
+    path = Path(name)
+    _OPEN_TEMPORARIES.add(path)
+    try:
+        yield path
+    finally:
+        _OPEN_TEMPORARIES.discard(path)
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
