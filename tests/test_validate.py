@@ -70,3 +70,21 @@ def test_rejects_with_key_value_and_reason(call, value, reason):
     error = caught.value
     assert (error.key, error.reason) == ("k", reason)
     assert error.value is value
+
+
+@pytest.mark.parametrize("value", [
+    [1, 2.5, 3], (True, -0.0, 7), [1e39, 1, 2], [10**400, 1, 2], [10**400, 1], [math.nan, 1], [math.inf, 1, 2],
+    [1, 2], [1, 2, 3, 4], [-1e39, math.nan, 1], [2**63 + 1, 1, 1],
+])
+def test_a_list_of_plain_numbers_gives_what_the_same_numbers_as_an_array_give(value):
+    """Lists and tuples of int, float and bool are checked in plain Python: the same value or the same error."""
+    def outcome(candidate):
+        try:
+            return repr(as_triple(candidate, "k"))
+        except InputError as error:
+            assert error.value is candidate
+            return error.key, error.reason
+
+    as_objects = np.empty(len(value), dtype=object)  # numpy's conversion of the same Python numbers
+    as_objects[:] = value
+    assert outcome(value) == outcome(as_objects)

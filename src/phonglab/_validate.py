@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -48,6 +48,8 @@ def as_numbers(value: object, name: str, length: int) -> tuple[float, ...]:
         float32's range (`FLOAT32_MAX`).
     """
     reason = f"expected an array of {length} numbers"
+    if isinstance(value, (list, tuple)) and _PLAIN_NUMBERS.issuperset(map(type, value)):
+        return _plain_numbers(value, name, length, reason)
     if isinstance(value, (str, bytes)) or not isinstance(value, (Iterable, np.ndarray)):
         raise InputError(reason, key=name, value=value)
     try:
@@ -63,6 +65,25 @@ def as_numbers(value: object, name: str, length: int) -> tuple[float, ...]:
     if np.any(np.abs(array) > FLOAT32_MAX):
         raise InputError(_OUT_OF_RANGE, key=name, value=value)
     return tuple(float(c) for c in array)
+
+
+_PLAIN_NUMBERS = frozenset((float, int, bool))
+"""The element types `as_numbers` checks in plain Python (numpy would convert each as ``float`` does)."""
+
+
+def _plain_numbers(value: Sequence[float], name: str, length: int, reason: str) -> tuple[float, ...]:
+    """`as_numbers` of a list or tuple of `_PLAIN_NUMBERS`: the same value or error, without numpy."""
+    try:
+        numbers = tuple(map(float, value))
+    except OverflowError:  # an integer beyond float64's range
+        raise InputError(_OUT_OF_RANGE, key=name, value=value) from None
+    if len(numbers) != length:
+        raise InputError(reason, key=name, value=value)
+    if not all(map(math.isfinite, numbers)):
+        raise InputError("must be finite", key=name, value=value)
+    if max(map(abs, numbers), default=0.0) > FLOAT32_MAX:
+        raise InputError(_OUT_OF_RANGE, key=name, value=value)
+    return numbers
 
 
 def as_triple(value: object, name: str) -> tuple[float, float, float]:
