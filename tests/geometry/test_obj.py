@@ -70,6 +70,8 @@ def test_load_mesh_of_a_plain_obj_equals_the_trimesh_path(tmp_path):
     ("v 1.5 0 0", "v 1e400 0 0"),
     ("v 1.5 0 0", "v 1_5 0 0"),
     ("v 1.5 0 0", "v 1.5 0 0 1"),  # a w (or a colour)
+    ("v 1.5 0 0", "v 1.5 0 1e"),  # an exponent without digits
+    ("f 4//4 2//2 3//3", "f 4//4 2//2 3//33"),  # the normal index a prefix of another
     ("# a comment", "usemtl red"),
     ("# a comment", "s 1"),
     ("# a comment", "vt 0 0"),

@@ -17,11 +17,15 @@ import numpy as np
 
 __all__ = ["read_plain_obj"]
 
-_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 """A plain decimal number (no underscores, hex, inf or nan: files with those go to trimesh)."""
 
-_CORNER = re.compile(r"([1-9]\d*)//\1")
-"""A face corner whose vertex and normal index are the same positive index."""
+_NUMBERS = re.compile(rf"(?:(?>{_NUMBER}) )++")
+"""Plain numbers, each followed by one space (the fields of many lines at once: one match, not one per number;
+possessive, so that a file that fails is not searched again for other ways to split its numbers)."""
+
+_CORNERS = re.compile(r"(?:([1-9]\d*)//\1 )++")
+"""Face corners whose vertex and normal index are the same positive index, each followed by one space."""
 
 
 def read_plain_obj(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -43,27 +47,25 @@ def read_plain_obj(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
         text = path.read_text(encoding="ascii")
     except (OSError, UnicodeDecodeError):
         return None
-    rows: dict[str, list[list[str]]] = {"v": [], "vn": [], "f": []}
+    fields_of: dict[str, list[str]] = {"v": [], "vn": [], "f": []}  # each kind's fields, in file order
     for line in text.splitlines():
         fields = line.split()
-        if not fields or fields[0].startswith("#"):
-            continue
-        kind = rows.get(fields[0])
-        if kind is None or len(fields) != 4:
+        if len(fields) == 4 and (kind := fields_of.get(fields[0])) is not None:
+            kind += fields[1:]
+        elif fields and fields[0][0] != "#":  # another statement, or a v, vn or f of other than 3 fields
             return None
-        kind.append(fields[1:])
-    vertices, normals = rows["v"], rows["vn"]
-    if not rows["f"] or len(normals) != len(vertices):
+    numbers, corners = fields_of["v"] + fields_of["vn"], fields_of["f"]
+    count = len(fields_of["v"]) // 3
+    if not corners or len(fields_of["vn"]) != 3 * count or not count:
         return None
-    if not all(_NUMBER.fullmatch(number) for row in (*vertices, *normals) for number in row):
+    if not (_NUMBERS.fullmatch(" ".join(numbers) + " ") and _CORNERS.fullmatch(" ".join(corners) + " ")):
         return None
-    corners = [_CORNER.fullmatch(corner) for face in rows["f"] for corner in face]
-    if not all(corners):
+    indices = " ".join(corners).replace("//", " ").split()[::2]  # each corner's vertex index (= its normal's)
+    faces = np.array(list(map(int, indices)), dtype=np.int64).reshape(-1, 3) - 1
+    if faces.max() >= count or len(np.unique(faces)) != count:  # trimesh drops unused ones
         return None
-    faces = np.array([int(match[1]) for match in corners if match], dtype=np.int64).reshape(-1, 3) - 1
-    if faces.max() >= len(vertices) or len(np.unique(faces)) != len(vertices):  # trimesh drops unused ones
+    values = np.array(list(map(float, numbers)), dtype=np.float64).reshape(2, count, 3)
+    if not np.isfinite(values).all():  # 1e400: trimesh's and Mesh's errors
         return None
-    positions, directions = np.array(vertices, dtype=np.float64), np.array(normals, dtype=np.float64)
-    if not (np.isfinite(positions).all() and np.isfinite(directions).all()):  # 1e400: trimesh's and Mesh's errors
-        return None
+    positions, directions = values
     return positions, faces, directions
