@@ -33,7 +33,7 @@ def worker_context(name: str | None) -> BaseContext:
         raise ValueError("the fork start method is not supported (use forkserver or spawn)")
     context = multiprocessing.get_context(name)
     if name == "forkserver":
-        context.set_forkserver_preload(_PRELOAD)  # type: ignore[attr-defined]
+        context.set_forkserver_preload(_PRELOAD)
     return context
 
 

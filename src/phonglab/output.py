@@ -47,6 +47,8 @@ from .scene.load import OutputSettings, Scene
 from .spaces import WorkingSpace, working_space
 
 if TYPE_CHECKING:  # the renderer (numba) loads with the first render, not for re-displaying an EXR
+    from types import TracebackType
+
     from .render import RenderResult
 
 __all__ = ["DATA_LAYERS", "Radiance", "display_png", "encode_outputs", "output_paths", "png_bytes", "png_tag",
@@ -132,8 +134,9 @@ class _Encoder:
                                                             self.scene.output, self.attributes, self.tag))
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.thread.__exit__(*exc)
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
+                 trace: TracebackType | None) -> None:
+        self.thread.__exit__(kind, error, trace)
 
     def png(self) -> bytes:
         """The PNG file's bytes (waits for its thread)."""
