@@ -213,7 +213,7 @@ class TestTraceOnceShadeMany:
         from phonglab.scene import DEFAULT_SCENE
 
         doc = tomllib.loads(DEFAULT_SCENE.read_text(encoding="utf-8"))
-        doc["render"].update(width=48, height=30, **changes.pop("render", {}))
+        doc["render"].update({"width": 48, "height": 30, **changes.pop("render", {})})
         for key, value in changes.items():
             doc[key] = value(doc[key])
         return scene_from_dict(doc, folder=DEFAULT_SCENE.parent)
@@ -238,6 +238,18 @@ class TestTraceOnceShadeMany:
             assert (shaded.background == alone.background).all()
             pictures.add(shaded.rgb.tobytes())
         assert len(pictures) == len(variants)  # each variant shades differently
+
+    def test_render_band_by_band_is_trace_then_shade_with_its_progress_in_order(self):
+        from phonglab.render import shade_scene, trace_scene
+
+        scene = self.variant(render={"height": 70})  # three bands of rows, the last one short
+        reported = []
+        alone = render(scene, aovs=True, keep_samples=True, progress=lambda done, total: reported.append((done, total)))
+        shaded = shade_scene(scene, trace_scene(scene, aovs=True), aovs=True, keep_samples=True)
+        assert shaded.rgb.tobytes() == alone.rgb.tobytes() and shaded.alpha.tobytes() == alone.alpha.tobytes()
+        assert shaded.samples.tobytes() == alone.samples.tobytes()
+        assert all(shaded.aovs[k].tobytes() == alone.aovs[k].tobytes() for k in alone.aovs)
+        assert reported == [(32, 70), (64, 70), (70, 70)]
 
     def test_a_trace_of_another_size_or_without_geometry_layers_is_refused(self):
         from phonglab.render import shade_scene, trace_scene

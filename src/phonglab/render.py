@@ -248,40 +248,68 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
         If the picture cannot fit in the memory available (`check_memory`).
     """
     check_memory(scene, aovs=aovs)
+    tracer = _BandTracer(scene, _empty_geometry(scene.render.height, scene.render.width) if aovs else {})
+    bands = []
+    with tracer, ThreadPoolExecutor(numba.get_num_threads()) as pool:  # the kernels release the GIL
+        for band in pool.map(tracer.band, tracer.tops):
+            bands.append(band)
+            if progress is not None:
+                progress(band.rows.stop, tracer.height)
     settings = scene.render
-    width, height, n = settings.width, settings.height, settings.samples
-    per_pixel = n * n
-    tracer = Tracer(scene.objects)
-    alpha = np.empty((height, width), np.float32)
-    geometry = _empty_geometry(height, width) if aovs else {}
-    view_axis = np.asarray(scene.camera.view_direction)
-    eye = np.asarray(scene.camera.position)
-    rays = height * width * per_pixel
-    # the whole frame's hit arrays, each band writing its rays' stretch: its hits fill the stretch's start, and
-    # the pages past them are never touched
-    frame = BandHits(np.empty(rays, bool), alpha.reshape(-1), np.empty((rays, 3), np.float32),
-                     np.empty((rays, 3), np.float32), np.empty(rays, np.int32), np.empty(rays, bool))
+    return TracedScene((settings.height, settings.width, settings.samples), len(scene.objects), tracer.alpha,
+                       tracer.geometry, tuple(bands))
 
-    def trace_band(top: int) -> _Band:
-        rows = slice(top, min(top + _TILE_ROWS, height))
+
+class _BandTracer:
+    """A scene's primary rays traced a band of `_TILE_ROWS` rows at a time (`band`), from any thread.
+
+    The whole frame's hit arrays are allocated once: each band writes its rays' stretch, its hits filling the
+    stretch's start, and the pages past them are never touched. A context manager: leaving it releases the
+    tracer's Embree scene.
+
+    Parameters
+    ----------
+    scene
+        A validated `Scene`.
+    geometry
+        The ``N``, ``P`` and ``Z`` layers (`_empty_geometry`) that `band` fills, or empty for none.
+    """
+
+    def __init__(self, scene: Scene, geometry: dict[str, np.ndarray]) -> None:
+        settings = scene.render
+        self.camera = scene.camera
+        self.width, self.height, self.n = settings.width, settings.height, settings.samples
+        self.geometry = geometry
+        self.tops = range(0, self.height, _TILE_ROWS)
+        self.alpha = np.empty((self.height, self.width), np.float32)
+        rays = self.height * self.width * self.n * self.n
+        self._frame = BandHits(np.empty(rays, bool), self.alpha.reshape(-1), np.empty((rays, 3), np.float32),
+                               np.empty((rays, 3), np.float32), np.empty(rays, np.int32), np.empty(rays, bool))
+        self._tracer = Tracer(scene.objects)
+        self._eye = np.asarray(scene.camera.position)
+        self._view_axis = np.asarray(scene.camera.view_direction)
+
+    def __enter__(self) -> _BandTracer:
+        return self
+
+    def __exit__(self, *exception: object) -> None:
+        self._tracer.close()
+
+    def band(self, top: int) -> _Band:
+        """Trace rows ``top … top + _TILE_ROWS − 1`` (fewer at the bottom): their `_Band`, views of the frame."""
+        width, per_pixel, frame = self.width, self.n * self.n, self._frame
+        rows = slice(top, min(top + _TILE_ROWS, self.height))
+        count = rows.stop - top
         first, last = top * width * per_pixel, rows.stop * width * per_pixel
         out = BandHits(frame.mask[first:last], frame.alpha[top * width:rows.stop * width], frame.P[first:last],
                        frame.N[first:last], frame.object_id[first:last], frame.front_facing[first:last])
-        k = tracer.trace_band(scene.camera, width, height, n, top, rows.stop - top, out)
-        if aovs:  # the geometry layers average float64 hits: traced again, as a GBuffer
-            _fill_geometry(geometry, rows, tracer.trace_camera(scene.camera, width, height, n, top, rows.stop - top),
-                           eye, view_axis)
-        return _Band(rows, out.mask.reshape(rows.stop - top, width, per_pixel), out.P[:k], out.N[:k],
-                     out.object_id[:k], out.front_facing[:k])
-
-    bands = []
-    with ThreadPoolExecutor(numba.get_num_threads()) as pool:  # the kernels release the GIL
-        for band in pool.map(trace_band, range(0, height, _TILE_ROWS)):
-            bands.append(band)
-            if progress is not None:
-                progress(band.rows.stop, height)
-    tracer.close()
-    return TracedScene((height, width, n), len(scene.objects), alpha, geometry, tuple(bands))
+        k = self._tracer.trace_band(self.camera, width, self.height, self.n, top, count, out)
+        if self.geometry:  # the geometry layers average float64 hits: traced again, as a GBuffer
+            _fill_geometry(self.geometry, rows,
+                           self._tracer.trace_camera(self.camera, width, self.height, self.n, top, count),
+                           self._eye, self._view_axis)
+        return _Band(rows, out.mask.reshape(count, width, per_pixel), out.P[:k], out.N[:k], out.object_id[:k],
+                     out.front_facing[:k])
 
 
 def _shade_band(scene: Scene, pairs: _MaterialPairs, band: _Band, with_terms: bool):
@@ -346,26 +374,57 @@ def shade_scene(
                          f"{settings.samples} samples, {len(scene.objects)} objects)")
     if aovs and not traced.geometry:
         raise ValueError("shade_scene(aovs=True) needs a scene traced with trace_scene(aovs=True)")
-    pairs = _MaterialPairs.of(scene)
-    background = np.asarray(settings.background, dtype=np.float32)
-    rgb = np.empty((height, width, 3), np.float32)
-    layers = _empty_layers(traced) if aovs else {}
-    kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
+    geometry = {name: layer.copy() for name, layer in traced.geometry.items()}  # the trace is shaded again
+    shader = _BandShader(scene, _empty_layers(height, width, geometry) if aovs else {}, keep_samples)
     for band in traced.bands:
-        radiance, terms = _shade_band(scene, pairs, band, aovs or keep_samples)
-        sample_mean(band.mask, radiance, rgb[band.rows])
-        if terms is not None:
-            unclamped = np.empty(band.mask.shape + (3,), np.float32)
-            unclamped[...] = background
-            unclamped[band.mask] = sum(terms.values())
-            if kept is not None:
-                kept[band.rows] = unclamped
-            if aovs:
-                _fill_shading(layers, band, terms, unclamped)
+        shader.band(band)
         if progress is not None:
             progress(band.rows.stop, height)
-    shown_background = np.clip(background, 0.0, 1.0) if settings.model.clamp == "final" else background
-    return RenderResult(rgb, traced.alpha, shown_background, layers, kept, scene)
+    return shader.result(traced.alpha)
+
+
+class _BandShader:
+    """Shades a scene's traced bands (`band`, from any thread, each band once) into one `RenderResult`.
+
+    Parameters
+    ----------
+    scene
+        A validated `Scene`.
+    layers
+        The `AOV_LAYERS` to fill (the shading ones zeroed, `_empty_layers`), or empty for none.
+    keep_samples
+        Also keep the unclamped per-sample radiance, as `render`'s.
+    """
+
+    def __init__(self, scene: Scene, layers: dict[str, np.ndarray], keep_samples: bool) -> None:
+        settings = scene.render
+        height, width, n = settings.height, settings.width, settings.samples
+        self.scene = scene
+        self.layers = layers
+        self._pairs = _MaterialPairs.of(scene)
+        self._background = np.asarray(settings.background, dtype=np.float32)
+        self._rgb = np.empty((height, width, 3), np.float32)
+        self._kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
+
+    def band(self, band: _Band) -> None:
+        """Shade ``band`` into its rows of the picture (and of the AOV layers and kept samples)."""
+        radiance, terms = _shade_band(self.scene, self._pairs, band, bool(self.layers) or self._kept is not None)
+        sample_mean(band.mask, radiance, self._rgb[band.rows])
+        if terms is None:
+            return
+        unclamped = np.empty(band.mask.shape + (3,), np.float32)
+        unclamped[...] = self._background
+        unclamped[band.mask] = sum(terms.values())
+        if self._kept is not None:
+            self._kept[band.rows] = unclamped
+        if self.layers:
+            _fill_shading(self.layers, band, terms, unclamped)
+
+    def result(self, alpha: np.ndarray) -> RenderResult:
+        """The `RenderResult` of the shaded bands, with the (H, W) coverage ``alpha``."""
+        background = self._background
+        shown = np.clip(background, 0.0, 1.0) if self.scene.render.model.clamp == "final" else background
+        return RenderResult(self._rgb, alpha, shown, self.layers, self._kept, self.scene)
 
 
 def render(
@@ -375,7 +434,11 @@ def render(
     keep_samples: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> RenderResult:
-    """Render ``scene``: `trace_scene`, then `shade_scene`.
+    """Render ``scene``: the pixels of ``shade_scene(scene, trace_scene(scene))``, made band by band.
+
+    Each band of `_TILE_ROWS` rows is traced and then shaded by one thread of a pool of numba's thread count,
+    so that tracing and shading overlap and no thread waits for the whole frame's trace; the shading kernel is
+    loaded (or compiled) beside the first bands' tracing (`_load_shading`).
 
     Parameters
     ----------
@@ -386,24 +449,42 @@ def render(
     keep_samples
         Also return the unclamped per-sample radiance, (H, W, S, 3).
     progress
-        Called as ``progress(done, 2 × height)`` after each band of rows is traced (done: its last row) and
-        after each is shaded (done: height + its last row).
+        Called as ``progress(rows_done, height)`` after each band of rows is traced and shaded, top to bottom.
     """
     check_memory(scene, aovs=aovs, keep_samples=keep_samples)
-    height = scene.render.height
-    with ThreadPoolExecutor(1) as beside:
+    settings = scene.render
+    geometry = _empty_geometry(settings.height, settings.width) if aovs else {}
+    tracer = _BandTracer(scene, geometry)
+    shader = _BandShader(scene, _empty_layers(settings.height, settings.width, geometry) if aovs else {},
+                         keep_samples)
+    threads = numba.get_num_threads()
+    with tracer, ThreadPoolExecutor(1) as beside, ThreadPoolExecutor(threads) as pool:
         loaded = beside.submit(_load_shading, scene, aovs or keep_samples)
-        traced = trace_scene(scene, aovs=aovs, progress=_offset(progress, 0, height))
+
+        def band(top: int) -> _Band | None:
+            """Trace a band and shade it in this thread; a band traced before the kernel is loaded is returned."""
+            traced = tracer.band(top)
+            if not loaded.done():
+                return traced
+            numba.set_num_threads(1)  # this thread shades its own band alone: the bands are the parallelism
+            shader.band(traced)
+            return None
+
+        for top, unshaded in zip(tracer.tops, pool.map(band, tracer.tops), strict=True):
+            if unshaded is not None:
+                loaded.result()
+                shader.band(unshaded)
+            if progress is not None:
+                progress(min(top + _TILE_ROWS, settings.height), settings.height)
         loaded.result()
-    return shade_scene(scene, traced, aovs=aovs, keep_samples=keep_samples,
-                       progress=_offset(progress, height, height))
+    return shader.result(tracer.alpha)
 
 
 def _load_shading(scene: Scene, with_terms: bool) -> None:
     """Load the kernels `shade_scene` runs for ``scene`` from numba's cache (or compile them), on no samples.
 
-    `render` runs this beside `trace_scene`, so that loading the shading variant and the supersample mean (about
-    a quarter of a second) or their first compilation overlaps the tracing instead of following it. The
+    `render` runs this beside its first bands' tracing, so that loading the shading variant and the supersample
+    mean (about a quarter of a second) or their first compilation overlaps the tracing instead of following it. The
     variant depends only on the light kinds, the light model and the dtype, so the scene's materials stand in
     for its material pairs.
     """
@@ -417,27 +498,17 @@ def _load_shading(scene: Scene, with_terms: bool) -> None:
     sample_mean(np.zeros((1, 1, 1), bool), nothing, np.empty((1, 1, 3), np.float32))
 
 
-def _offset(progress: Callable[[int, int], None] | None, offset: int,
-            height: int) -> Callable[[int, int], None] | None:
-    """A stage's ``progress(rows_done, height)`` as ``progress(offset + rows_done, 2 × height)`` of the render."""
-    if progress is None:
-        return None
-    report = progress
-    return lambda done, _total: report(offset + done, 2 * height)
-
-
 def _empty_geometry(height: int, width: int) -> dict[str, np.ndarray]:
     layers = {name: np.zeros((height, width, 3), np.float32) for name in ("N", "P")}
     layers["Z"] = np.full((height, width), np.inf, np.float32)
     return layers
 
 
-def _empty_layers(traced: TracedScene) -> dict[str, np.ndarray]:
-    """The `AOV_LAYERS`, in their order: the shading layers zeroed, copies of the traced geometry layers."""
-    height, width, _ = traced.shape
+def _empty_layers(height: int, width: int, geometry: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The `AOV_LAYERS`, in their order: the shading layers zeroed, ``geometry``'s ``N``, ``P`` and ``Z``."""
     shading = {name: np.zeros((height, width, 3), np.float32) for name in AOV_NAMES}
     shading["clipped"] = np.zeros((height, width), np.float32)
-    return {name: shading[name] if name in shading else traced.geometry[name].copy() for name in AOV_LAYERS}
+    return {name: shading[name] if name in shading else geometry[name] for name in AOV_LAYERS}
 
 
 def _fill_geometry(layers, rows: slice, gbuffer: GBuffer, eye, view_axis) -> None:
