@@ -33,9 +33,9 @@ allocates nothing (its scratch comes from `_scratch`) and returns its counters a
 **Variants.** `variant` compiles one kernel per specular model (Phong or Blinn) and set of light kinds present
 (directional, point, spot: a spot light with cut-off 180 is a point light), on first use, and keeps it in
 numba's on-disk cache: only one specular term is computed, a point light never pays the spot factor's power,
-a directional light computes no distance. Each kind's loop (`_point_loop`…) is compiled once per process for
-every variant that uses it; the loops of absent light kinds are not compiled. A scene compiles only the
-variant it uses (at most 2 × 7 per dtype exist).
+a directional light computes no distance. Each kind's loop (`_positional_loop`, `_directional_loop`) is
+compiled once per process for every variant that uses it; the loops of absent light kinds are not compiled.
+A scene compiles only the variant it uses (at most 2 × 7 per dtype exist).
 
 **Threads.** The kernel is serial and releases the GIL (``nogil``): `shade_kernel` splits the blocks into
 ranges and runs them with `phonglab.shading._threads.map_ranges` on ``numba.get_num_threads()`` threads,
@@ -109,7 +109,7 @@ def _jit(function: _F) -> _F:
 _PX, _PY, _PZ, _NX, _NY, _NZ, _VX, _VY, _VZ, _SIGMA, _GA, _GD, _GS, _TERM = (r * _BLOCK for r in range(14))
 _ROWS = 13 + 3 * _TERMS
 """Where the rows of a block's scratch start: position, unit normal, unit vector to the viewer (x, y, z each),
-σ, a light's three factors (`_point_loop`…), then the terms (`_TERMS` × RGB, term t channel c at
+σ, a light's three factors (`_positional_loop`…), then the terms (`_TERMS` × RGB, term t channel c at
 ``_TERM + (3t + c) · _BLOCK``).
 
 The scratch is one (`_ROWS` · `_BLOCK`,) array: a row starts at a multiple of `_BLOCK`, a compile-time
@@ -157,12 +157,17 @@ def _towards(px: float, py: float, pz: float, lx: float, ly: float, lz: float, k
     return dx * inv, dy * inv, dz * inv, dist, att, denominator <= zero
 
 
-def _point_loop(blinn: bool) -> Callable[..., float]:
-    """Compile-on-first-call the loop of a point light (``blinn``: the specular model, a closure constant)."""
+def _positional_loop(blinn: bool, spot: bool) -> Callable[..., float]:
+    """Compile-on-first-call the loop of a point light, or with ``spot`` of a spot light.
+
+    ``blinn`` (the specular model) and ``spot`` are closure constants: a point light's loop has no spot factor.
+    """
 
     @_jit
     def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
-        """Write the factors att, att·(n·d), att·f·(r·v)^σ into the `_G` rows.
+        """Write the factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ into the `_G` rows.
+
+        spot is 1 for a point light, and for a spot light (−s·d)^τ inside its cone (cos ≥ cos δ), 0 outside.
 
         Returns the zero attenuations among the block's samples (its padding, whose position is NaN, has
         none).
@@ -170,40 +175,17 @@ def _point_loop(blinn: bool) -> Callable[..., float]:
         prefer_vector_width(512)  # AVX-512's registers where the CPU has them
         no_inline()
         lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
+        sx, sy, sz, cos_cutoff, tau = light[SX], light[SY], light[SZ], light[COS_CUTOFF], light[EXPONENT]
         zero, one = like(lx, 0), like(lx, 1)
         zero_attenuation = zero  # counted in the samples' type: an int64 sum would halve the vector width
         for j in range(_BLOCK):
-            dx, dy, dz, _, att, bad = _towards(rows[_PX + j], rows[_PY + j],
-                                               rows[_PZ + j], lx, ly, lz, k_c, k_l, k_q)
-            rows[_GA + j] = att
-            rows[_GD + j], rows[_GS + j] = _lit_terms(
-                att, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
-                rows[_VX + j], rows[_VY + j], rows[_VZ + j],
-                rows[_SIGMA + j], blinn)
-            zero_attenuation += select(bad, one, zero)
-        return float(zero_attenuation)
-
-    return loop
-
-
-def _spot_loop(blinn: bool) -> Callable[..., float]:
-    """As `_point_loop`, times spot = (−s·d)^τ inside the cone (cos ≥ cos δ), 0 outside."""
-
-    @_jit
-    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
-        """Write the factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ; return the zero attenuations."""
-        prefer_vector_width(512)
-        no_inline()
-        lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
-        sx, sy, sz, cos_cutoff, tau = light[SX], light[SY], light[SZ], light[COS_CUTOFF], light[EXPONENT]
-        zero, one = like(lx, 0), like(lx, 1)
-        zero_attenuation = zero
-        for j in range(_BLOCK):
             dx, dy, dz, dist, att, bad = _towards(rows[_PX + j], rows[_PY + j],
                                                   rows[_PZ + j], lx, ly, lz, k_c, k_l, k_q)
-            cosine = -(sx * dx + sy * dy + sz * dz)
-            inside = (cosine >= cos_cutoff) & (dist > zero)
-            scale = att * select(inside, power(select(cosine > zero, cosine, zero), tau), zero)
+            scale = att
+            if spot:
+                cosine = -(sx * dx + sy * dy + sz * dz)
+                inside = (cosine >= cos_cutoff) & (dist > zero)
+                scale = att * select(inside, power(select(cosine > zero, cosine, zero), tau), zero)
             rows[_GA + j] = scale
             rows[_GD + j], rows[_GS + j] = _lit_terms(
                 scale, rows[_NX + j], rows[_NY + j], rows[_NZ + j], dx, dy, dz,
@@ -242,8 +224,8 @@ def _directional_loop(blinn: bool) -> Callable[..., float]:
 # variables of the kernel: numba's on-disk cache keys a closure on its variables, and a dispatcher pickles
 # differently in every process.
 _directional_phong, _directional_blinn = _directional_loop(False), _directional_loop(True)
-_point_phong, _point_blinn = _point_loop(False), _point_loop(True)
-_spot_phong, _spot_blinn = _spot_loop(False), _spot_loop(True)
+_point_phong, _point_blinn = _positional_loop(False, False), _positional_loop(True, False)
+_spot_phong, _spot_blinn = _positional_loop(False, True), _positional_loop(True, True)
 
 
 @_jit
