@@ -158,37 +158,3 @@ def test_run_command_returns_the_exit_code_of_the_result(tmp_path):
                               reuse=True)
     assert batch.run_command(args) == ExitCode.OK
     assert [r["name"] for r in job_records(tmp_path / "out")] == ["default-0"]
-
-
-_FORKSERVER_BEFORE_IMPORTS = """
-import sys
-from multiprocessing import forkserver
-from helpers.batch_sweep import SWEEP_TOML
-from phonglab.cli.main import main
-
-jobs = OUTDIR + "/jobs.toml"
-open(jobs, "w").write(SWEEP_TOML)
-for options in (["-n"], ["-j", "0"]):
-    main(["batch", jobs, "-o", OUTDIR + "/out", "-q", *options])
-    assert forkserver._forkserver._forkserver_pid is None, options  # no local workers: no forkserver
-main(["batch", jobs, "-o", OUTDIR + "/bad", "-j", "1", "-q", "--scheduler", "not-an-address"])
-assert forkserver._forkserver._forkserver_pid is None  # a cluster: no local workers either
-sys.modules["phonglab.batch"] = None  # the batch machinery cannot be imported: the forkserver starts first
-try:
-    main(["batch", jobs, "-o", OUTDIR + "/out", "-j", "1", "-q"])
-except ImportError:
-    pass
-assert forkserver._forkserver._forkserver_pid is not None
-print("ok")
-"""
-
-
-def test_local_workers_forkserver_starts_before_the_batch_machinery_is_imported(tmp_path):
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    tests = Path(__file__).resolve().parents[1]
-    script = _FORKSERVER_BEFORE_IMPORTS.replace("OUTDIR", repr(str(tmp_path)))
-    finished = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tests)
-    assert finished.stdout.splitlines()[-1:] == ["ok"], finished.stderr  # after the dry run's plan

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import multiprocessing
 import os
 import re
 import socket
@@ -31,12 +32,12 @@ import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.context import BaseContext
 from typing import Any
 
 from .. import __version__
 from .._batch_defaults import DEFAULT_RECYCLE_AFTER
 from .._validate import as_integer
-from .._worker_start import start_local_workers, worker_context
 from .jobs import Job
 from .manifest import OUTPUT_KINDS
 
@@ -284,6 +285,49 @@ def _running(pid: int) -> bool:
     except (OSError, IndexError):
         return True
     return state not in (b"Z", b"X")
+
+
+_PRELOAD = ["phonglab.batch", "phonglab.batch._warm"]
+"""What the forkserver imports once, before it forks the workers (`phonglab.batch._warm`)."""
+
+
+def worker_context(name: str | None) -> BaseContext:
+    """The worker start method.
+
+    Forkserver where the platform has it (the forkserver imports phonglab and prepares numba once,
+    `phonglab.batch._warm`), else spawn; never fork, which the compiled kernels' thread pools do not survive.
+
+    Raises
+    ------
+    ValueError
+        For the fork start method.
+    """
+    if name is None:
+        name = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    if name == "fork":
+        raise ValueError("the fork start method is not supported (use forkserver or spawn)")
+    context = multiprocessing.get_context(name)
+    if name == "forkserver":
+        context.set_forkserver_preload(_PRELOAD)
+    return context
+
+
+def start_local_workers(start_method: str | None) -> None:
+    """Start the forkserver of the local workers now, so that it prepares itself while this process goes on.
+
+    (The batch starts it before reading the jobs file: the forkserver's imports and numba's preparation, about
+    1 s, then run beside the validation of every job on a second core.) Does nothing for the spawn start
+    method, nor when the forkserver runs already.
+
+    Raises
+    ------
+    ValueError
+        For the fork start method (`worker_context`).
+    """
+    if worker_context(start_method).get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def _local_pool(groups: Sequence[Group], workers: int, threads: int, recycle_after: int | None,

@@ -1,8 +1,7 @@
 """``phonglab batch``: its options, the plan of a dry run, progress and the summary line.
 
 The work is `phonglab.batch.run`'s; errors are reported and mapped to exit codes by `phonglab.cli.main`.
-The batch machinery (numpy, the executors) is imported when the command runs, not when the parser is built,
-and after the local workers' forkserver has started (`phonglab._worker_start`).
+The batch machinery (numpy, the executors) is imported when the command runs, not when the parser is built.
 """
 
 from __future__ import annotations
@@ -110,10 +109,6 @@ def run_command(args: argparse.Namespace) -> int:
     InputError
         For an invalid jobs file, scene or option (`phonglab.cli.main` prints it and exits 2).
     """
-    if not args.dry_run and (args.workers is None or args.workers > 0) and args.scheduler is None:
-        from .._worker_start import start_local_workers
-
-        start_local_workers(None)  # before the batch machinery's imports, which it then overlaps
     from ..batch import run
     from ..batch.executors import check_worker_options
 
