@@ -19,14 +19,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numba
 import numpy as np
 
+from ._aside import cache_is_empty, call_aside
 from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
+from .geometry._kernel import trace_packets
 from .geometry.trace import BandHits, GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
@@ -484,12 +486,23 @@ def _load_shading(scene: Scene, with_terms: bool) -> None:
     """Load the kernels `shade_scene` runs for ``scene`` from numba's cache (or compile them), on no samples.
 
     `render` runs this beside its first bands' tracing, so that loading the shading variant and the supersample
-    mean (about a quarter of a second) or their first compilation overlaps the tracing instead of following it. The
-    variant depends only on the light kinds, the light model and the dtype, so the scene's materials stand in
-    for its material pairs.
+    mean (about a quarter of a second) or their first compilation overlaps the tracing instead of following it.
+    Where numba's cache holds no tracer yet (a first run), the shading kernels are compiled by a child process
+    (`call_aside`) while this one compiles the tracer, and then loaded from the cache.
     """
     if not scene.objects:
         return
+    if cache_is_empty(trace_packets):
+        call_aside(_shading_kernels, replace(scene, objects=()), with_terms)
+    _shading_kernels(scene, with_terms)
+
+
+def _shading_kernels(scene: Scene, with_terms: bool) -> None:
+    """Call the shading variant for ``scene``'s lights and light model, and the supersample mean, on no samples.
+
+    The variant depends only on the light kinds, the light model and the dtype, so the scene's materials stand
+    in for its material pairs, and its objects are not read.
+    """
     camera = scene.camera
     nothing = np.empty((0, 3), np.float32)
     shade(nothing, nothing, scene.lights, [m for _, m in scene.materials], scene.render.model, eye=camera.position,
