@@ -7,7 +7,7 @@ import sys
 
 import numba
 
-from phonglab._aside import cache_is_empty, call_aside
+from phonglab._aside import cache_is_empty, start_aside
 
 _FIRST_RENDER = """
 import itertools, json
@@ -43,12 +43,18 @@ def test_a_first_render_loads_the_shading_kernel_that_a_child_compiled(tmp_path)
     assert _first_render(str(tmp_path))["empty_before"] is False
 
 
-def test_call_aside_runs_the_function_in_a_child_and_reports_its_failure(tmp_path):
-    """The child really runs the function (it makes a folder); a function that raises there returns False."""
+def _wait(function, *args) -> bool:
+    aside = start_aside(function, *args)
+    assert aside is not None
+    return aside.wait()
+
+
+def test_start_aside_runs_the_function_in_a_child_and_reports_its_failure(tmp_path):
+    """The child really runs the function (it makes a folder); a function that raises there gives False."""
     folder = tmp_path / "made"
-    assert call_aside(os.makedirs, str(folder)) is True
+    assert _wait(os.makedirs, str(folder)) is True
     assert folder.is_dir()
-    assert call_aside(os.makedirs, str(folder)) is False  # FileExistsError in the child
+    assert _wait(os.makedirs, str(folder)) is False  # FileExistsError in the child
 
 
 def test_a_dispatcher_without_an_on_disk_cache_is_never_called_empty():

@@ -1,7 +1,7 @@
 """Fill numba's on-disk cache from a child process, beside this process's own compiling.
 
 numba compiles one function at a time per process (its compiler lock), so a first render that needs both
-the tracer and a shading variant compiles them one after the other on one core. `call_aside` runs a
+the tracer and a shading variant compiles them one after the other on one core. `start_aside` runs a
 function in a child Python process, where its kernels compile on the other core into the shared on-disk
 cache, from which this process then loads them. It is worth a process only where numba's cache is empty
 (`cache_is_empty`): the first run after an install or an upgrade.
@@ -18,7 +18,7 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, cast
 
 _TIMEOUT_S = 300.0
 """Longest wait for a child, seconds: past it the child is killed and this process compiles for itself."""
@@ -36,27 +36,48 @@ def cache_is_empty(dispatcher: Any) -> bool:
         return False
 
 
-def call_aside(function: Callable[..., object], *args: object) -> bool:
-    """Call ``function(*args)`` in a child Python process and wait for it to end; return whether it succeeded.
+class Aside:
+    """A child Python process calling ``function(*args)`` (`start_aside`), until `wait` says how it ended."""
+
+    def __init__(self, function: Callable[..., object], *args: object) -> None:
+        package_root = str(Path(__file__).resolve().parents[1])
+        path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
+        self._child = subprocess.Popen([sys.executable, "-m", "phonglab._aside"], stdin=subprocess.PIPE,
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                       env={**os.environ, "PYTHONPATH": path})
+        stdin = cast(IO[bytes], self._child.stdin)
+        try:
+            with stdin:
+                stdin.write(pickle.dumps((function, args)))
+        except OSError:  # the child ended before reading: wait() reports it
+            pass
+
+    def wait(self) -> bool:
+        """Wait for the child to end (killing it after `_TIMEOUT_S`); return whether it succeeded."""
+        try:
+            return self._child.wait(_TIMEOUT_S) == 0
+        except subprocess.TimeoutExpired:
+            self._child.kill()
+            self._child.wait()
+            return False
+
+
+def start_aside(function: Callable[..., object], *args: object) -> Aside | None:
+    """Start calling ``function(*args)`` in a child Python process; None where no child could be started.
 
     The child imports this very copy of phonglab (its folder leads ``PYTHONPATH``) with this process's
     environment, so that numba keys its cache entries as this process does. Its output is discarded and its
     failure is not an error: whatever it did not compile, this process compiles when it calls the kernels.
     """
-    package_root = str(Path(__file__).resolve().parents[1])
-    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     try:
-        child = subprocess.run([sys.executable, "-m", "phonglab._aside"], input=pickle.dumps((function, args)),
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               env={**os.environ, "PYTHONPATH": path}, timeout=_TIMEOUT_S, check=False)
+        return Aside(function, *args)
     except (OSError, subprocess.SubprocessError):
-        return False
-    return child.returncode == 0
+        return None
 
 
 def _main() -> None:
     """The child: call the pickled ``(function, args)`` read from standard input."""
-    function, args = pickle.load(sys.stdin.buffer)
+    function, args = pickle.loads(sys.stdin.buffer.read())  # read whole first: unpickling imports modules
     function(*args)
 
 

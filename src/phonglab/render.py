@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
-from ._aside import cache_is_empty, call_aside
+from ._aside import cache_is_empty, start_aside
 from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
@@ -487,18 +487,22 @@ def _load_shading(scene: Scene, with_terms: bool) -> None:
 
     `render` runs this beside its first bands' tracing, so that loading the shading variant and the supersample
     mean (about a quarter of a second) or their first compilation overlaps the tracing instead of following it.
-    Where numba's cache holds no tracer yet (a first run), the shading kernels are compiled by a child process
-    (`call_aside`) while this one compiles the tracer, and then loaded from the cache.
+    Where numba's cache holds no tracer yet (a first run), the shading variant is compiled by a child process
+    (`start_aside`) while this one compiles the tracer and then the supersample mean, and then loaded from the
+    cache.
     """
     if not scene.objects:
         return
-    if cache_is_empty(trace_packets):
-        call_aside(_shading_kernels, replace(scene, objects=()), with_terms)
-    _shading_kernels(scene, with_terms)
+    first_run = cache_is_empty(trace_packets)
+    aside = start_aside(_shade_nothing, replace(scene, objects=()), with_terms) if first_run else None
+    sample_mean(np.zeros((1, 1, 1), bool), np.empty((0, 3), np.float32), np.empty((1, 1, 3), np.float32))
+    if aside is not None:
+        aside.wait()
+    _shade_nothing(scene, with_terms)
 
 
-def _shading_kernels(scene: Scene, with_terms: bool) -> None:
-    """Call the shading variant for ``scene``'s lights and light model, and the supersample mean, on no samples.
+def _shade_nothing(scene: Scene, with_terms: bool) -> None:
+    """Call the shading variant for ``scene``'s lights and light model on no samples.
 
     The variant depends only on the light kinds, the light model and the dtype, so the scene's materials stand
     in for its material pairs, and its objects are not read.
@@ -508,7 +512,6 @@ def _shading_kernels(scene: Scene, with_terms: bool) -> None:
     shade(nothing, nothing, scene.lights, [m for _, m in scene.materials], scene.render.model, eye=camera.position,
           view_direction=tuple(-c for c in camera.view_direction), aovs=with_terms,
           material_ids=np.empty(0, np.int32), front_facing=np.empty(0, bool))
-    sample_mean(np.zeros((1, 1, 1), bool), nothing, np.empty((1, 1, 3), np.float32))
 
 
 def _empty_geometry(height: int, width: int) -> dict[str, np.ndarray]:
