@@ -1,15 +1,17 @@
 """write_outputs: the EXR's alpha, channel names, layers or parts and camera attributes as OpenImageIO reads
 them, and the PNG made from the picture composited over the background."""
 
+import dataclasses
 import json
 import os
+from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 
 from phonglab.io.exr import read_exr
-from phonglab.output import encode_outputs, write_outputs
+from phonglab.output import OutputEncoder, encode_outputs, write_outputs
 from phonglab.render import render
 from phonglab.scene.load import scene_from_dict
 
@@ -175,3 +177,47 @@ def test_encode_outputs_gives_the_bytes_write_outputs_writes(tmp_path, output):
     the_scene = scene(**output)
     result, exr, png = written(tmp_path, the_scene)
     assert encode_outputs(the_scene, result) == (exr.read_bytes(), png.read_bytes())
+
+
+class TestOutputEncoder:
+    """Outputs of one render: each file the bytes `encode_outputs` gives it alone, the EXR pixels compressed once
+    where nothing but provenance strings of the same length differ."""
+
+    @staticmethod
+    def compressions(monkeypatch) -> list[int]:
+        """One entry per EXR that phonglab.output compresses from now on."""
+        import phonglab.output
+
+        calls: list[int] = []
+        real = phonglab.output.write_exr
+
+        def counting(*args, **kwargs):
+            calls.append(1)
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(phonglab.output, "write_exr", counting)
+        return calls
+
+    @pytest.mark.parametrize("output, compressed", [({}, 1), ({"aovs": "parts"}, 1), ({"exr": {"half": True}}, 3)],
+                             ids=["float", "two parts", "half"])
+    def test_an_exposure_sweep_of_one_render(self, monkeypatch, output, compressed):
+        scenes = [scene(exposure=ev, **output) for ev in (-1, 0, 1)]  # their scene_sha256 differ
+        result = render(scenes[0], aovs=True)
+        alone = [encode_outputs(the_scene, result) for the_scene in scenes]
+        assert len({exr for exr, _ in alone}) == 3
+        calls = self.compressions(monkeypatch)
+        with OutputEncoder() as encoder:
+            submitted = [encoder.submit(the_scene, result) for the_scene in scenes]
+            assert [(exr, png.result()) for exr, png in submitted] == alone
+        assert len(calls) == compressed
+
+    def test_another_render_or_a_provenance_string_of_another_length_is_compressed_again(self, monkeypatch):
+        first = scene()
+        longer = dataclasses.replace(first, source=Path("a-longer-name.toml"))
+        result, again = render(first), render(first)
+        alone = [encode_outputs(first, result), encode_outputs(longer, result), encode_outputs(first, again)]
+        calls = self.compressions(monkeypatch)
+        with OutputEncoder() as encoder:
+            submitted = [encoder.submit(first, result), encoder.submit(longer, result), encoder.submit(first, again)]
+            assert [(exr, png.result()) for exr, png in submitted] == alone
+        assert len(calls) == 3

@@ -21,14 +21,15 @@ The PNG of an OpenColorIO display is tagged with the colour space of the display
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import json
 import os
 import warnings
 from collections.abc import Mapping
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import OpenEXR
@@ -40,7 +41,7 @@ from .display.composite import background_attribute, read_picture
 from .display.transforms import output_colour_space
 from .geometry.camera import exr_world_to_camera, exr_world_to_ndc
 from .io.atomic import atomic_files, scratch_file
-from .io.exr import write_exr
+from .io.exr import with_string_values, write_exr
 from .io.png import DISPLAY_TAGS, encode_png, write_png_bytes
 from .metadata import display_metadata, metadata, metadata_of
 from .scene.load import OutputSettings, Scene
@@ -51,8 +52,8 @@ if TYPE_CHECKING:  # the renderer (numba) loads with the first render, not for r
 
     from .render import RenderResult
 
-__all__ = ["DATA_LAYERS", "Radiance", "display_png", "encode_outputs", "output_paths", "png_bytes", "png_tag",
-           "provenance", "read_radiance", "write_display", "write_outputs"]
+__all__ = ["DATA_LAYERS", "OutputEncoder", "Radiance", "display_png", "encode_outputs", "output_paths", "png_bytes",
+           "png_tag", "provenance", "read_radiance", "write_display", "write_outputs"]
 
 DATA_LAYERS = ("N", "P", "Z")
 """AOV layers that hold data, not colour: stored as float32 even in a half-float EXR."""
@@ -91,9 +92,10 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     Returns the two paths. ``outdir`` is created if needed.
     """
     exr_path, png_path = output_paths(scene, Path(outdir))
-    with _Encoder(scene, result) as encoder:
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png") as threads:
+        encoder = _Encoder(scene, result, threads)
         written = atomic_files(exr_path.parent, {exr_path.name: encoder.write_exr,
-                                                 png_path.name: lambda tmp: write_png_bytes(tmp, encoder.png())})
+                                                 png_path.name: lambda tmp: write_png_bytes(tmp, encoder.png.result())})
     return written[exr_path.name], written[png_path.name]
 
 
@@ -108,42 +110,125 @@ def encode_outputs(scene: Scene, result: RenderResult) -> tuple[bytes, bytes]:
     tuple of bytes
         The EXR file and the PNG file.
     """
-    with _Encoder(scene, result) as encoder, scratch_file(".exr") as tmp:
-        encoder.write_exr(tmp)
-        return tmp.read_bytes(), encoder.png()
+    with OutputEncoder() as encoder:
+        exr, png = encoder.submit(scene, result)
+        return exr, png.result()
 
 
-class _Encoder:
-    """A render's two files: `write_exr` writes the EXR to a path, `png` the PNG's bytes, made in a second thread.
+class OutputEncoder:
+    """Encodes renders' files as `encode_outputs` does: the EXR in the calling thread, the PNG on the encoder's own.
 
-    A context manager: the PNG's thread starts on entering, after the colour tag is checked (an unknown
-    OpenColorIO display or view is rejected before any work), and is joined on leaving.
+    `submit` returns once the EXR is encoded, the PNG still being made on one of the encoder's ``threads``, so
+    that the caller can go on (shade the next render, encode the next EXR) meanwhile; a PNG's thread runs in
+    the caller's `contextvars` context of the moment it was submitted.
+
+    Outputs of one render (the same `RenderResult`) whose float EXRs would differ in nothing but string
+    attribute values of the same length (the ``phonglab:scene_sha256`` of an exposure sweep, say) get the EXR
+    encoded first with those values replaced (`phonglab.io.exr.with_string_values`): the same bytes, without
+    compressing the pixels again. (A half-float EXR is encoded for each output: the warning about values
+    clamped to the half range is each one's own.) The encoder holds every EXR it encoded, and its render,
+    until it is dropped (a batch keeps one per render group).
+
+    A context manager: leaving it waits for the PNGs submitted.
     """
 
-    def __init__(self, scene: Scene, result: RenderResult) -> None:
-        self.scene = scene
-        self.result = result
-        self.attributes = provenance(scene)
-        self.space = working_space(scene.render.colour_space)
-        self.tag = png_tag(scene.output)
-        self.thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png")
+    def __init__(self, threads: int = 1) -> None:
+        self._encoded: list[tuple[RenderResult, dict[str, Any], bytes]] = []
+        self._threads = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="phonglab-png")
 
-    def __enter__(self) -> _Encoder:
-        self.thread.__enter__()
-        self._png = self.thread.submit(lambda: _display_png(self.result.over_background(), self.space,
-                                                            self.scene.output, self.attributes, self.tag))
+    def __enter__(self) -> OutputEncoder:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
                  trace: TracebackType | None) -> None:
-        self.thread.__exit__(kind, error, trace)
+        self._threads.shutdown(wait=True)
 
-    def png(self) -> bytes:
-        """The PNG file's bytes (waits for its thread)."""
-        return self._png.result()
+    def submit(self, scene: Scene, result: RenderResult) -> tuple[bytes, Future[bytes]]:
+        """The EXR file of ``result`` (a render of ``scene``) and the future PNG file, as `encode_outputs` makes them.
 
-    def write_exr(self, path: Path) -> None:
-        """Write the EXR to ``path`` (`phonglab.io.exr.write_exr`, OpenEXR's threads compressing)."""
+        Raises
+        ------
+        InputError
+            For an OpenColorIO display or view that is unknown, before any work (`png_tag`).
+        """
+        encoder = _Encoder(scene, result, self._threads)
+        arguments = encoder.exr_arguments()
+        exr = self._reused(result, arguments)
+        if exr is None:
+            exr = self._encoded_afresh(encoder, result, arguments)
+        return exr, encoder.png
+
+    def _reused(self, result: RenderResult, arguments: dict[str, Any]) -> bytes | None:
+        """An earlier EXR of ``result`` with its string values changed to ``arguments``'; None if there is none."""
+        for earlier_result, earlier, data in self._encoded:
+            changes = _string_changes(earlier, arguments) if earlier_result is result else None
+            if changes is not None:
+                return with_string_values(data, changes)
+        return None
+
+    def _encoded_afresh(self, encoder: _Encoder, result: RenderResult, arguments: dict[str, Any]) -> bytes:
+        """Encode the EXR (through a scratch file); keep a float one for reuse."""
+        with scratch_file(".exr") as tmp:
+            encoder.write_exr(tmp, arguments)
+            data = tmp.read_bytes()
+        if not arguments["half"]:
+            self._encoded.append((result, arguments, data))
+        return data
+
+
+def _string_changes(earlier: Mapping[str, Any], arguments: Mapping[str, Any]) -> dict[str, str] | None:
+    """The attribute values that differ between two `write_exr` argument sets differing in nothing else.
+
+    None where anything else differs (settings, pixels, matrices, attribute names or their order), or where a
+    new value's length in UTF-8 bytes differs from the old one's.
+    """
+    if list(earlier) != list(arguments) or not all(_same(earlier[key], arguments[key]) for key in earlier
+                                                   if key != "attributes"):
+        return None
+    old, new = earlier["attributes"], arguments["attributes"]
+    if list(old) != list(new):
+        return None
+    changes = {key: value for key, value in new.items() if value != old[key]}
+    if not all(isinstance(value, str) and len(value.encode()) == len(old[key].encode())
+               for key, value in changes.items()):
+        return None
+    return changes
+
+
+def _same(a: object, b: object) -> bool:
+    """Whether two `write_exr` arguments are equal: arrays element by element, containers member by member."""
+    if a is b:
+        return True
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.dtype == b.dtype
+                and a.shape == b.shape and bool(np.array_equal(a, b)))
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return list(a) == list(b) and all(_same(a[key], b[key]) for key in a)
+    if isinstance(a, (tuple, list)) and isinstance(b, (tuple, list)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(_same, a, b))
+    return type(a) is type(b) and a == b
+
+
+class _Encoder:
+    """A render's two files: `write_exr` writes the EXR to a path; `png`, the PNG's future bytes, made on ``threads``.
+
+    The PNG is submitted on creation, after the colour tag is checked (an unknown OpenColorIO display or view
+    is rejected before any work), in the creating thread's `contextvars` context.
+    """
+
+    def __init__(self, scene: Scene, result: RenderResult, threads: ThreadPoolExecutor) -> None:
+        self.scene = scene
+        self.result = result
+        self.attributes = provenance(scene)
+        self.space = working_space(scene.render.colour_space)
+        tag = png_tag(scene.output)
+        self.png: Future[bytes] = threads.submit(contextvars.copy_context().run, self._make_png, tag)
+
+    def _make_png(self, tag: str | None) -> bytes:
+        return _display_png(self.result.over_background(), self.space, self.scene.output, self.attributes, tag)
+
+    def exr_arguments(self) -> dict[str, Any]:
+        """The keyword arguments of `phonglab.io.exr.write_exr` for the EXR (all but the path)."""
         from .render import AOV_LAYERS  # loaded already: ``result`` is a render's
 
         scene, result, settings = self.scene, self.result, self.scene.output
@@ -151,11 +236,19 @@ class _Encoder:
                   **{name: (np.asarray(array), AOV_LAYERS[name]) for name, array in result.aovs.items()}}
         matrices = {"worldToCamera": exr_world_to_camera(scene.camera),
                     "worldToNDC": exr_world_to_ndc(scene.camera, scene.render.width, scene.render.height)}
+        return {"rgb": result.rgb, "half": settings.exr_half, "compression": settings.exr_compression,
+                "chromaticities": self.space.chromaticities, "interop_id": self.space.interop_id,
+                "attributes": {**self.attributes, **background_attribute(result.background)},
+                "matrices": matrices, "layers": layers, "float_layers": DATA_LAYERS,
+                "parts": settings.aov_layout == "parts"}
+
+    def write_exr(self, path: Path, arguments: Mapping[str, Any] | None = None) -> None:
+        """Write the EXR to ``path`` (`phonglab.io.exr.write_exr` of ``arguments``, default `exr_arguments`).
+
+        OpenEXR's threads compress.
+        """
         _compress_in_parallel()
-        write_exr(path, result.rgb, half=settings.exr_half, compression=settings.exr_compression,
-                  chromaticities=self.space.chromaticities, interop_id=self.space.interop_id,
-                  attributes={**self.attributes, **background_attribute(result.background)}, matrices=matrices,
-                  layers=layers, float_layers=DATA_LAYERS, parts=settings.aov_layout == "parts")
+        write_exr(path, **(arguments if arguments is not None else self.exr_arguments()))
 
 
 def _compress_in_parallel() -> None:

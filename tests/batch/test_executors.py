@@ -209,3 +209,22 @@ def test_pool_broken_between_results_and_the_next_submit_is_a_broken_generation(
     with pytest.raises(StopIteration) as stop:
         next(generation)
     assert stop.value.value == ([groups[0]], groups[1:])
+
+
+def test_each_job_records_its_own_warnings_while_the_next_jobs_render(reference, tmp_path, monkeypatch):
+    # A job's PNG is made on another thread while the next jobs shade and encode: what it warns is still its own.
+    import warnings
+
+    import phonglab.output
+
+    real = phonglab.output._display_png
+
+    def warning_png(rgb, space, settings, attributes, tag):
+        warnings.warn(f"the PNG of {settings.name}", UserWarning, stacklevel=2)
+        return real(rgb, space, settings, attributes, tag)
+
+    monkeypatch.setattr(phonglab.output, "_display_png", warning_png)
+    result = run(SWEEP, tmp_path, workers=0)
+    assert result.exit_code == 0 and outputs(tmp_path) == reference
+    assert {name: record["warnings"] for name, record in result.records.items()} == {
+        name: [f"the PNG of {name}"] for name in NAMES}

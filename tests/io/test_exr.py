@@ -13,7 +13,7 @@ import pytest
 
 from helpers import exr_bytes
 from phonglab.errors import InputError
-from phonglab.io.exr import COMPRESSIONS, REC709_D65_CHROMATICITIES, read_exr, write_exr
+from phonglab.io.exr import COMPRESSIONS, REC709_D65_CHROMATICITIES, read_exr, with_string_values, write_exr
 
 EXRHEADER = shutil.which("exrheader") or (
     "/usr/bin/exrheader" if shutil.os.path.exists("/usr/bin/exrheader") else None
@@ -470,3 +470,49 @@ class TestMatrixAttributes:
         with pytest.raises(ValueError, match="matrix|reserved"):
             write_exr(tmp_path / "m.exr", rgb, matrices={name: value})
         assert not (tmp_path / "m.exr").exists()
+
+
+class TestWithStringValues:
+    """New values for string attributes in an encoded file: the bytes write_exr writes with those values."""
+
+    SHA_A, SHA_B = "a" * 64, "0123456789abcdef" * 4
+
+    @pytest.mark.parametrize("options", [
+        {},
+        {"half": True, "compression": "piz"},
+        {"layers": {"Z": (np.ones((6, 9)), None), "N": (np.zeros((6, 9, 3)), ("X", "Y", "Z"))}, "parts": True},
+    ], ids=["one part", "half piz", "two parts"])
+    def test_the_bytes_of_writing_with_the_new_values(self, tmp_path, rgb, options):
+        def written(name, sha):
+            attributes = {"phonglab:scene_sha256": sha, "phonglab:mode": "rgb"}
+            return write_exr(tmp_path / name, np.clip(rgb, -100, 100), attributes=attributes, **options).read_bytes()
+
+        first, second = written("a.exr", self.SHA_A), written("b.exr", self.SHA_B)
+        assert first != second
+        assert with_string_values(first, {"phonglab:scene_sha256": self.SHA_B}) == second
+        path = tmp_path / "c.exr"
+        path.write_bytes(with_string_values(first, {"phonglab:scene_sha256": self.SHA_B}))
+        exr = OpenEXR.File(str(path))
+        assert [part.header["phonglab:scene_sha256"] for part in exr.parts] == [self.SHA_B] * len(exr.parts)
+        np.testing.assert_array_equal(read_exr(path)[0], read_exr(tmp_path / "b.exr")[0])
+
+    def test_a_value_of_another_length_is_refused(self, tmp_path, rgb):
+        data = write_exr(tmp_path / "a.exr", rgb, attributes={"phonglab:mode": "rgb"}).read_bytes()
+        with pytest.raises(ValueError, match=r"'phonglab:mode': the new value has 8 bytes, the old one 3"):
+            with_string_values(data, {"phonglab:mode": "spectral"})
+        with pytest.raises(ValueError, match=r"'phonglab:mode': the new value has 4 bytes, the old one 3"):
+            with_string_values(data, {"phonglab:mode": "rgé"})  # three characters, four bytes in UTF-8
+
+    def test_an_attribute_that_is_missing_or_not_a_string_is_refused(self, tmp_path, rgb):
+        data = write_exr(tmp_path / "a.exr", rgb).read_bytes()
+        with pytest.raises(ValueError, match=r"has no string attribute phonglab:mode"):
+            with_string_values(data, {"phonglab:mode": "rgb"})
+        with pytest.raises(ValueError, match=r"'lineOrder' is a lineOrder, not a string"):
+            with_string_values(data, {"lineOrder": "x"})
+
+    def test_what_is_not_a_whole_exr_header_is_refused(self, tmp_path, rgb):
+        data = write_exr(tmp_path / "a.exr", rgb, attributes={"phonglab:mode": "rgb"}).read_bytes()
+        with pytest.raises(ValueError, match="not an OpenEXR file"):
+            with_string_values(b"\x89PNG\r\n\x1a\n", {})
+        with pytest.raises(ValueError, match="runs past the end of the file"):
+            with_string_values(data[:60], {"phonglab:mode": "xyz"})

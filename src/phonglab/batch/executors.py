@@ -19,6 +19,7 @@ executor yields ``(job, result)`` pairs as groups finish, where ``result`` is wh
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import multiprocessing
 import os
@@ -81,7 +82,7 @@ def render_group(group: Group) -> list[dict[str, Any]]:
     """Trace a group's scene once, shade it once per render key; return each job's encoded files (or the error).
 
     Runs wherever the group runs (a local worker process, a Dask worker, or this process); it writes no file
-    but a scratch file while it encodes an EXR (`phonglab.output.encode_outputs`). Renders are serialised
+    but a scratch file while it encodes an EXR (`phonglab.output.OutputEncoder`). Renders are serialised
     within a process (a Dask worker's threads would otherwise launch the parallel kernels concurrently). Each
     job's files are those it would get rendered alone: its own scene (provenance, output settings) and its
     render key's one radiance.
@@ -105,14 +106,23 @@ def render_group(group: Group) -> list[dict[str, Any]]:
 
     worker = {"host": socket.gethostname(), "pid": os.getpid()}
     shared = _Shared(group)
-    with _RENDER_LOCK:
-        return [_job_result(job, shared, worker) for job in group]
+    with _RENDER_LOCK, _JobWarnings() as warned, shared.encoder:
+        finishers = [_job_result(job, shared, worker, warned) for job in group]
+        return [finish() for finish in finishers]
 
 
 class _Shared:
-    """A group's one trace and its renders (one per render key), or the errors they raised, made on demand."""
+    """A group's one trace and its renders (one per render key), or the errors they raised, made on demand.
+
+    And the encoder of the group's files (`phonglab.output.OutputEncoder`: each job's PNG is made on its
+    thread while the next jobs shade and encode their EXRs, and the jobs of one render key whose EXRs differ
+    only in their provenance strings share one compression of the pixels).
+    """
 
     def __init__(self, group: Group) -> None:
+        from ..output import OutputEncoder
+
+        self.encoder = OutputEncoder()
         self.first = group[0]
         self.aovs = any(job.aovs for job in group)
         self.firsts: dict[str, Job] = {}
@@ -136,32 +146,85 @@ class _Shared:
         return made
 
 
-def _job_result(job: Job, shared: _Shared, worker: dict[str, Any]) -> dict[str, Any]:
-    """One job's result, tracing and shading into ``shared`` what it does not hold yet."""
+_JOB_WARNINGS: contextvars.ContextVar[list[str]] = contextvars.ContextVar("phonglab_batch_job_warnings")
+
+
+class _JobWarnings:
+    """Every warning of a render group, each recorded for its job (a context manager: while rendering a group).
+
+    A job's PNG is still being made on another thread while the next jobs render, so a warning goes to the
+    job of the `contextvars` context it is raised in: the one `job` sets, which the job's PNG thread runs in
+    too (`phonglab.output.OutputEncoder`). A warning raised where no job is set (a thread of the renderer's
+    pool, which works for the calling thread) goes to the job the calling thread is on.
+    """
+
+    def __enter__(self) -> _JobWarnings:
+        self._catch = warnings.catch_warnings()
+        self._catch.__enter__()
+        warnings.simplefilter("always")
+        warnings.showwarning = self._show
+        self._current: list[str] = []
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._catch.__exit__(*exc)
+
+    def _show(self, message: Warning | str, *args: object) -> None:
+        _JOB_WARNINGS.get(self._current).append(str(message))
+
+    @contextlib.contextmanager
+    def job(self, caught: list[str]) -> Iterator[None]:
+        """Record the warnings raised in the block (and in the threads it submits work to) in ``caught``."""
+        self._current = caught
+        token = _JOB_WARNINGS.set(caught)
+        try:
+            yield
+        finally:
+            _JOB_WARNINGS.reset(token)
+
+
+def _job_result(job: Job, shared: _Shared, worker: dict[str, Any],
+                warned: _JobWarnings) -> Callable[[], dict[str, Any]]:
+    """Start one job (tracing and shading into ``shared`` what it does not hold yet); returns its finisher.
+
+    The finisher waits for the job's PNG and returns its result.
+    """
     result: dict[str, Any] = {"worker": worker, "phonglab_version": __version__, "warnings": [], "timings": {}}
     if job is not shared.first:
         result["reused_trace"] = shared.first.name
     if job is not shared.firsts[job.render_key]:
         result["reused_render"] = shared.firsts[job.render_key].name
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    files = None
+    with warned.job(result["warnings"]):
         try:
-            result["files"] = _render_files(job, shared, result["timings"])
-            result["status"] = "ok"
+            files = _render_files(job, shared, result["timings"])
         except Exception as error:
-            result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
-        result["warnings"] = [str(w.message) for w in caught]
-    return result
+            _failed(result, error)
+
+    def finish() -> dict[str, Any]:
+        if files is not None:
+            try:
+                result.update(files=files(), status="ok")
+            except Exception as error:
+                _failed(result, error)
+        return result
+
+    return finish
 
 
-def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> dict[str, bytes]:
-    """Validate and encode ``job``, tracing and shading first unless ``shared`` holds them (or their errors).
+def _failed(result: dict[str, Any], error: Exception) -> None:
+    """Record in a job's ``result`` that it failed with ``error`` (call where it is being handled)."""
+    result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
 
-    Returns kind → file bytes and fills in ``timings`` (s).
+
+def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> Callable[[], dict[str, bytes]]:
+    """Validate ``job``, trace and shade it unless ``shared`` holds that (or its error), encode its EXR.
+
+    Returns what waits for its PNG and gives kind → file bytes; fills in ``timings`` (s; ``encode`` from the
+    start of its EXR until its PNG is made).
     """
     from pathlib import Path
 
-    from ..output import encode_outputs
     from ..render import shade_scene, trace_scene
     from ..scene import scene_from_dict
 
@@ -173,8 +236,13 @@ def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> dict[
     rendered = shared.get(job.render_key, lambda: shade_scene(scene, traced, aovs=job.aovs), timings,
                           "shade")
     start = time.perf_counter()
-    files = dict(zip(OUTPUT_KINDS, encode_outputs(scene, rendered), strict=True))
-    timings["encode"] = time.perf_counter() - start
+    exr, png = shared.encoder.submit(scene, rendered)
+
+    def files() -> dict[str, bytes]:
+        made = dict(zip(OUTPUT_KINDS, (exr, png.result()), strict=True))
+        timings["encode"] = time.perf_counter() - start
+        return made
+
     return files
 
 

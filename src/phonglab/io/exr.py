@@ -52,6 +52,7 @@ __all__ = [
     "COMPRESSIONS",
     "REC709_D65_CHROMATICITIES",
     "read_exr",
+    "with_string_values",
     "write_exr",
 ]
 
@@ -92,6 +93,9 @@ _RESERVED_ATTRIBUTES = frozenset(
         "colorInteropID",
     }
 )
+#: The first four bytes of every OpenEXR file, and the version field's flag of a multi-part file.
+_MAGIC = b"\x76\x2f\x31\x01"
+_MULTIPART = 0x1000
 #: Channel names sorted first, in this order, when a layer is read back.
 _CHANNEL_ORDER = ("R", "G", "B", "A", "X", "Y", "Z")
 
@@ -347,6 +351,76 @@ def write_exr(
         except RuntimeError as error:  # OpenEXR's report of a failed write (a full disk)
             raise OSError(errno.EIO, f"cannot write the EXR file ({' '.join(str(error).split())})") from error
     return Path(path)
+
+
+def with_string_values(data: bytes, values: Mapping[str, str]) -> bytes:
+    """An EXR file's bytes with new values for some of its string attributes, in every part's header.
+
+    Each new value must be as long, in UTF-8 bytes, as the one it replaces: the headers keep their size, so
+    the chunk offset tables (file offsets) still point at the same pixel blocks, and nothing else in the file
+    changes: from a file `write_exr` wrote, the result is the file it writes from the same pixels and settings
+    with those attribute values (tested), without compressing the pixels again.
+
+    Parameters
+    ----------
+    data : bytes
+        An EXR file, single-part or multi-part.
+    values : mapping of str to str
+        Attribute name → new value; each must be a ``string`` attribute of every part.
+
+    Returns
+    -------
+    bytes
+        The file with the values replaced.
+
+    Raises
+    ------
+    ValueError
+        If ``data`` is not an EXR file or its headers end early, or an attribute is missing from a part, is
+        not a string, or its new value has another length.
+    """
+    if data[:4] != _MAGIC or len(data) < 8:
+        raise ValueError("not an OpenEXR file")
+    encoded = {name.encode(): value.encode() for name, value in values.items()}
+    multipart = int.from_bytes(data[4:8], "little") & _MULTIPART
+    out = bytearray(data)
+    position = 8
+    while True:
+        position, replaced = _replace_in_header(data, position, encoded, out)
+        missing = sorted(name.decode() for name in encoded.keys() - replaced)
+        if missing:
+            raise ValueError(f"the EXR header has no string attribute {', '.join(missing)}")
+        if not multipart or data[position:position + 1] == b"\0":  # an empty header ends the list
+            return bytes(out)
+
+
+def _replace_in_header(data: bytes, position: int, values: Mapping[bytes, bytes],
+                       out: bytearray) -> tuple[int, set[bytes]]:
+    """Write the new ``values`` of one header's attributes (which starts at ``position``) into ``out``.
+
+    An attribute is its name and its type, each ended by a NUL byte, the value's size (int32, little-endian)
+    and the value; a NUL byte ends the header. Returns where the next header starts and the names replaced.
+    """
+    replaced = set()
+    while data[position:position + 1] != b"\0":
+        name_end = data.find(b"\0", position)
+        type_end = data.find(b"\0", name_end + 1) if name_end >= 0 else -1
+        start = type_end + 5
+        size = int.from_bytes(data[type_end + 1:start], "little", signed=True)
+        if type_end < 0 or not 0 <= size <= len(data) - start:
+            raise ValueError("the EXR header runs past the end of the file")
+        name = data[position:name_end]
+        if name in values:
+            kind = data[name_end + 1:type_end].decode(errors="replace")
+            if kind != "string":
+                raise ValueError(f"EXR attribute {name.decode()!r} is a {kind}, not a string")
+            if len(values[name]) != size:
+                raise ValueError(f"EXR attribute {name.decode()!r}: the new value has {len(values[name])} bytes, "
+                                 f"the old one {size}")
+            out[start:start + size] = values[name]
+            replaced.add(name)
+        position = start + size
+    return position + 1, replaced
 
 
 def _exr_file(header: dict[str, object], channels: dict[str, NDArray], parts: bool) -> OpenEXR.File:
