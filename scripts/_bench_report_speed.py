@@ -122,7 +122,8 @@ def speed_markdown(results: dict) -> list[str]:
                   f"{_s(start_up['times']['small_render'])} | {start_up['repeats']} |"]
         if "first_render_s" in start_up:
             lines.append("| `python -m phonglab render --width {} --height {}`, empty numba cache (first render) | "
-                         "{:.3f} | 1 |".format(*start_up["first_render_size"], start_up["first_render_s"]))
+                         "{:.3f} | {} |".format(*start_up["first_render_size"], start_up["first_render_s"],
+                                                start_up.get("first_render_repeats", 1)))
         lines.append("")
     sweep = results.get("sweep")
     if sweep:

@@ -167,14 +167,18 @@ def bench_processes(settings: dict) -> dict:
 def bench_start_up(settings: dict) -> dict:
     """``--version``, the 64×36 render and the first 1080p render with an empty numba cache.
 
+    The first render's median is of ``settings["first_render_repeats"]`` runs (default 1), each with a new cache.
+
     From `bench_startup.measure` where it exists and ``settings`` ask for it (``first_render``); else
     ``--version`` and the small render timed here, interleaved, without the first render.
     """
     measure = _measure("bench_startup", "measure") if settings.get("first_render") else None
     if measure is not None:
-        medians = measure(settings["repeats"], 1)
+        cold_repeats = settings.get("first_render_repeats", 1)
+        medians = measure(settings["repeats"], cold_repeats)
         return {"width": 64, "height": 36, "repeats": settings["repeats"], "source": "bench_startup.measure",
                 "first_render_s": medians["first_render_1080p"], "first_render_size": [1920, 1080],
+                "first_render_repeats": cold_repeats,
                 "times": {"version": {"median_s": medians["version"]},
                           "small_render": {"median_s": medians["render_64x36"]}}}
     width, height = settings["width"], settings["height"]

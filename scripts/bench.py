@@ -61,7 +61,7 @@ def full_settings() -> dict:
     return {
         "frame": {"width": 1920, "height": 1080, "repeats": 5},
         "processes": {"width": 1920, "height": 1080, "repeats": 5},
-        "start_up": {"width": 64, "height": 36, "repeats": 7, "first_render": True},
+        "start_up": {"width": 64, "height": 36, "repeats": 7, "first_render": True, "first_render_repeats": 3},
         "sweep": {"workers": 1, "repeats": 3, "measure_sweep": True},
         "kernel": {"width": 1920, "height": 1080, "lights": 8, "repeats": 9},
         "peer": {"width": 1920, "height": 1080, "lights": 8, "repeats": 9, "numpy_repeats": 3},
