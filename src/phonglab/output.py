@@ -26,7 +26,7 @@ import dataclasses
 import json
 import os
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -126,14 +126,16 @@ class OutputEncoder:
     attribute values of the same length (the ``phonglab:scene_sha256`` of an exposure sweep, say) get the EXR
     encoded first with those values replaced (`phonglab.io.exr.with_string_values`): the same bytes, without
     compressing the pixels again. (A half-float EXR is encoded for each output: the warning about values
-    clamped to the half range is each one's own.) The encoder holds every EXR it encoded, and its render,
-    until it is dropped (a batch keeps one per render group).
+    clamped to the half range is each one's own.) Their PNGs display one picture of the render over its
+    background. The encoder holds every EXR it encoded and every such picture, and their renders, until it
+    is dropped (a batch keeps one per render group).
 
     A context manager: leaving it waits for the PNGs submitted.
     """
 
     def __init__(self, threads: int = 1) -> None:
         self._encoded: list[tuple[RenderResult, dict[str, Any], bytes]] = []
+        self._pictures: dict[int, tuple[RenderResult, NDArray[np.float32]]] = {}
         self._threads = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="phonglab-png")
 
     def __enter__(self) -> OutputEncoder:
@@ -151,12 +153,21 @@ class OutputEncoder:
         InputError
             For an OpenColorIO display or view that is unknown, before any work (`png_tag`).
         """
-        encoder = _Encoder(scene, result, self._threads)
+        encoder = _Encoder(scene, result, self._threads, self._picture)
         arguments = encoder.exr_arguments()
         exr = self._reused(result, arguments)
         if exr is None:
             exr = self._encoded_afresh(encoder, result, arguments)
         return exr, encoder.png
+
+    def _picture(self, result: RenderResult) -> NDArray[np.float32]:
+        """``result.over_background()``, made once per render (on the PNG threads)."""
+        kept = self._pictures.get(id(result))
+        if kept is None:  # two threads may both make it: the same picture
+            picture = result.over_background()
+            picture.setflags(write=False)  # shown again for the render's other outputs
+            kept = self._pictures[id(result)] = (result, picture)
+        return kept[1]
 
     def _reused(self, result: RenderResult, arguments: dict[str, Any]) -> bytes | None:
         """An earlier EXR of ``result`` with its string values changed to ``arguments``'; None if there is none."""
@@ -213,19 +224,22 @@ class _Encoder:
     """A render's two files: `write_exr` writes the EXR to a path; `png`, the PNG's future bytes, made on ``threads``.
 
     The PNG is submitted on creation, after the colour tag is checked (an unknown OpenColorIO display or view
-    is rejected before any work), in the creating thread's `contextvars` context.
+    is rejected before any work), in the creating thread's `contextvars` context; ``picture`` gives the
+    picture it displays, the render over its background (default `RenderResult.over_background`).
     """
 
-    def __init__(self, scene: Scene, result: RenderResult, threads: ThreadPoolExecutor) -> None:
+    def __init__(self, scene: Scene, result: RenderResult, threads: ThreadPoolExecutor,
+                 picture: Callable[[RenderResult], NDArray[np.float32]] | None = None) -> None:
         self.scene = scene
         self.result = result
         self.attributes = provenance(scene)
         self.space = working_space(scene.render.colour_space)
         tag = png_tag(scene.output)
-        self.png: Future[bytes] = threads.submit(contextvars.copy_context().run, self._make_png, tag)
+        shown = picture if picture is not None else type(result).over_background
+        self.png: Future[bytes] = threads.submit(contextvars.copy_context().run, self._make_png, shown, tag)
 
-    def _make_png(self, tag: str | None) -> bytes:
-        return _display_png(self.result.over_background(), self.space, self.scene.output, self.attributes, tag)
+    def _make_png(self, picture: Callable[[RenderResult], NDArray[np.float32]], tag: str | None) -> bytes:
+        return _display_png(picture(self.result), self.space, self.scene.output, self.attributes, tag)
 
     def exr_arguments(self) -> dict[str, Any]:
         """The keyword arguments of `phonglab.io.exr.write_exr` for the EXR (all but the path)."""

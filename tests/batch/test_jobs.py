@@ -153,6 +153,26 @@ class TestErrorsAsData:
         assert str(error).startswith("<jobs>: job 0 (default-0, scene 'default'): materials.teapot.shininess: "
                                      "expected a number")
 
+    def test_a_bad_output_of_a_job_whose_render_an_earlier_job_shares_names_that_job(self):
+        # job 1's scene is job 0's but for [output], so only that table is read again (Job.load_scene)
+        with pytest.raises(JobsError) as info:
+            load_jobs({"scenes": ["default"], "set": TINY, "name": "j{output.png.bits}",
+                       "grid": {"output.png.bits": [8, 12]}})
+        error = info.value
+        assert (error.source, error.key, error.value) == ("<jobs>: job 1 (j12, scene 'default')", "output.png.bits", 12)
+        assert str(error) == "<jobs>: job 1 (j12, scene 'default'): output.png.bits: must be 8 or 16, got 12"
+
+    def test_jobs_sharing_a_render_get_the_scene_each_one_alone_gets(self):
+        jobs = load_jobs({"scenes": ["default"], "set": TINY,
+                          "grid": {"materials.teapot.shininess": [4, 8], "output.exposure": [0, 1]}})
+        assert len({job.render_key for job in jobs}) == 2
+        shared = {}
+        for job in jobs:
+            scene = job.load_scene("x", like=shared.get(job.render_key))
+            shared.setdefault(job.render_key, scene)
+            assert repr(scene) == repr(job.load_scene("x"))
+            assert (scene.sha256, scene.source.name, scene.output.name) == (job.scene_sha256, "default.toml", job.name)
+
 
 class TestHostileJobsFiles:
     def test_sweep_of_a_million_points_is_refused_before_any_job_is_made(self):

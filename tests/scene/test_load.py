@@ -325,3 +325,45 @@ class TestHostileSceneFiles:
             "diffuse = [1, 0, 0]", f'diffuse = {{csv = "{device}"}}')
         error = self.load_error(tmp_path, text)  # neither blocks nor reads until memory runs out
         assert error.key == "materials.red.diffuse" and "not a regular file" in error.reason
+
+
+class TestSceneWithOutput:
+    """scene_with_output: another [output] for a valid scene, the scene or the error scene_from_dict gives."""
+
+    @staticmethod
+    def documents(output):
+        import tomllib
+
+        base = tomllib.loads(DEFAULT_SCENE.read_text())
+        first = dict(base, output={"name": "first", "exposure": -1})
+        return first, dict(base, output=output)
+
+    @pytest.mark.parametrize("output", [{"name": "b", "exposure": 1.5}, {"name": "b", "display": "aces"},
+                                        {"name": "b", "png": {"bits": 16}, "exr": {"half": True}}, {}, None])
+    def test_the_scene_scene_from_dict_reads(self, output):
+        from pathlib import Path
+
+        from phonglab.scene.load import scene_with_output
+
+        first, other = self.documents(output)
+        if output is None:
+            del other["output"]
+        provenance = {"label": "x", "sha256": "2" * 64, "source": Path("t.toml")}
+        expected = scene_from_dict(other, folder=DEFAULT_SCENE.parent, **provenance)
+        scene = scene_with_output(scene_from_dict(first, folder=DEFAULT_SCENE.parent), other, **provenance)
+        assert (scene.output, scene.sha256, scene.source) == (expected.output, "2" * 64, Path("t.toml"))
+        assert repr(scene) == repr(expected)
+        assert scene_with_output(scene, other).sha256 == scene_from_dict(other, folder=DEFAULT_SCENE.parent).sha256
+
+    @pytest.mark.parametrize("output", [{"name": "b", "png": {"bits": 12}}, {"name": "b", "exposure": "x"},
+                                        {"name": "a/b"}, {"name": "b", "exr": {"compression": "lzw"}},
+                                        {"name": "b", "exr": {"x": [[[[[[1]]]]]]}}, {"name": "b", "expsure": 1}])
+    def test_a_bad_output_is_the_error_scene_from_dict_raises(self, output):
+        from phonglab.scene.load import scene_with_output
+
+        first, other = self.documents(output)
+        with pytest.raises(SceneError) as full:
+            scene_from_dict(other, label="jobs.toml: job 3", folder=DEFAULT_SCENE.parent)
+        with pytest.raises(SceneError) as derived:
+            scene_with_output(scene_from_dict(first, folder=DEFAULT_SCENE.parent), other, label="jobs.toml: job 3")
+        assert (str(derived.value), derived.value.key) == (str(full.value), full.value.key)

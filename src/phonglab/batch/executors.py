@@ -34,13 +34,16 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.context import BaseContext
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from .._batch_defaults import DEFAULT_RECYCLE_AFTER
 from .._validate import as_integer
 from .jobs import Job
 from .manifest import OUTPUT_KINDS
+
+if TYPE_CHECKING:
+    from ..scene import Scene
 
 __all__ = ["DEFAULT_RECYCLE_AFTER", "WORKER_OPTIONS", "Group", "Outcomes", "check_worker_options", "choose_executor",
            "one_line", "render_group", "render_job", "start_local_workers", "usable_cores"]
@@ -114,6 +117,9 @@ def render_group(group: Group) -> list[dict[str, Any]]:
 class _Shared:
     """A group's one trace and its renders (one per render key), or the errors they raised, made on demand.
 
+    The scene of each render key's first job serves its other jobs too: only their ``[output]`` is read
+    (`Job.load_scene`).
+
     And the encoder of the group's files (`phonglab.output.OutputEncoder`: each job's PNG is made on its
     thread while the next jobs shade and encode their EXRs, and the jobs of one render key whose EXRs differ
     only in their provenance strings share one compression of the pixels).
@@ -129,6 +135,7 @@ class _Shared:
         for job in group:
             self.firsts.setdefault(job.render_key, job)
         self.made: dict[str, Any] = {}
+        self.scenes: dict[str, Scene] = {}  # render key → the scene of its first job
 
     def get(self, key: str, make: Callable[[], Any], timings: dict[str, float], timing: str) -> Any:
         """``make()``'s value under ``key``, made (and timed as ``timing``) the first time; its error every time."""
@@ -223,14 +230,11 @@ def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> Calla
     Returns what waits for its PNG and gives kind → file bytes; fills in ``timings`` (s; ``encode`` from the
     start of its EXR until its PNG is made).
     """
-    from pathlib import Path
-
     from ..render import shade_scene, trace_scene
-    from ..scene import scene_from_dict
 
     start = time.perf_counter()
-    scene = scene_from_dict(job.doc, label=f"job {job.index} ({job.name})", folder=job.scene_folder,
-                            sha256=job.scene_sha256, source=Path(job.source_name))
+    scene = job.load_scene(f"job {job.index} ({job.name})", like=shared.scenes.get(job.render_key))
+    shared.scenes.setdefault(job.render_key, scene)
     timings["scene"] = time.perf_counter() - start
     traced = shared.get("trace", lambda: trace_scene(scene, aovs=shared.aovs), timings, "trace")
     rendered = shared.get(job.render_key, lambda: shade_scene(scene, traced, aovs=job.aovs), timings,

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -55,7 +56,7 @@ import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from .._lookup import suggest
@@ -63,6 +64,9 @@ from .._validate import PLAIN_NAME, as_flag
 from ..errors import NO_VALUE, InputError, JobsError
 from ..io.toml import read_toml
 from .keys import flatten_keys, format_key, lookup_key, parse_key
+
+if TYPE_CHECKING:  # the scene loader loads with the first job
+    from ..scene import Scene
 
 __all__ = ["MAX_JOBS", "Job", "JobsError", "canonical_json", "load_jobs", "sanitise"]
 
@@ -75,6 +79,8 @@ _SHADING_TABLES, _OBJECT_MATERIAL_KEYS = ("output", "materials", "lights"), ("ma
 _TRACED_RENDER_KEYS = ("width", "height", "samples")  # what Job.trace_key keeps of [render]
 _MAX_NAME = 200
 """The longest job name, in characters."""
+_SCENES_KEPT = 16
+"""Validated scenes `load_jobs` keeps for the jobs after them (one of the default scene is about 160 kB)."""
 MAX_JOBS = 100_000
 """The most jobs a batch may have (each is validated before anything renders: a sweep of 10¹² points would
 never start)."""
@@ -120,12 +126,12 @@ class Job:
     aovs: bool
     id: str
 
-    @property
+    @functools.cached_property
     def scene_sha256(self) -> str:
         """SHA-256 of the job's canonical scene document (recorded as the files' ``scene_sha256``)."""
         return hashlib.sha256(canonical_json(self.doc).encode()).hexdigest()
 
-    @property
+    @functools.cached_property
     def render_key(self) -> str:
         """SHA-256 of what the job's render depends on: its document without ``[output]``, folder and AOVs.
 
@@ -136,7 +142,7 @@ class Job:
         text = canonical_json({"doc": doc, "folder": self.folder, "aovs": self.aovs})
         return hashlib.sha256(text.encode()).hexdigest()
 
-    @property
+    @functools.cached_property
     def trace_key(self) -> str:
         """SHA-256 of what the job's primary hits depend on: camera, objects' geometry, picture size, folder.
 
@@ -157,6 +163,25 @@ class Job:
     def scene_folder(self) -> Path:
         """The folder relative paths in `doc` resolve against, where this process runs."""
         return Path(self.folder) if self.folder is not None else builtin_folder()
+
+    def load_scene(self, label: str, like: Scene | None = None) -> Scene:
+        """The job's scene (`doc` validated, errors naming ``label``), recording `scene_sha256` and `source_name`.
+
+        ``like``: the scene of a job with the same `render_key`, whose document differs from this one's in
+        ``[output]`` alone: only that table is read then (`phonglab.scene.load.scene_with_output`), to the same
+        scene or the same error.
+
+        Raises
+        ------
+        SceneError
+            For anything wrong with the scene, with ``source=label``.
+        """
+        from ..scene.load import scene_from_dict, scene_with_output
+
+        provenance = {"label": label, "sha256": self.scene_sha256, "source": Path(self.source_name)}
+        if like is not None:
+            return scene_with_output(like, self.doc, **provenance)
+        return scene_from_dict(self.doc, folder=self.scene_folder, **provenance)
 
 
 _Change = tuple[str, str, tuple[str | int, ...], Any]
@@ -524,8 +549,12 @@ def _bases(reader: _Reader, data: Mapping[str, Any]) -> list[_Base]:
 
 
 def _make_job(reader: _Reader, base: _Base, point: list[_Change], index: int, width: int, aovs: bool,
-              fixed: frozenset[tuple[str, ...]]) -> Job:
-    """Job ``index``: the base's scene with its overrides and the sweep point applied, validated."""
+              fixed: frozenset[tuple[str, ...]], validated: dict[str, Scene]) -> Job:
+    """Job ``index``: the base's scene with its overrides and the sweep point applied, validated.
+
+    ``validated`` holds the scenes of the last `_SCENES_KEPT` render keys validated (`Job.render_key`): a job
+    with one of those keys has its ``[output]`` alone validated (the rest of its document is that scene's).
+    """
     scene = base.scene
     doc = copy.deepcopy(scene.doc)
     changes = [*base.overrides, *point]
@@ -533,12 +562,19 @@ def _make_job(reader: _Reader, base: _Base, point: list[_Change], index: int, wi
         _apply(reader, scene, doc, change, fixed)
     name = _job_name(reader, base, doc, index, width)
     doc.setdefault("output", {})["name"] = name
-    folder = Path(scene.folder) if scene.folder is not None else builtin_folder()
-    _validate_scene(doc, f"{reader.label}: job {index} ({name}, scene {scene.ref!r})", folder)
     job_id = hashlib.sha256(canonical_json({"doc": doc, "aovs": aovs, "phonglab": __version__,
                                             "folder": scene.folder}).encode()).hexdigest()
-    return Job(index, name, scene.ref, doc, scene.folder, scene.source_name, {d: v for _, d, _, v in changes},
-               {d: v for _, d, _, v in point}, aovs, job_id)
+    job = Job(index, name, scene.ref, doc, scene.folder, scene.source_name, {d: v for _, d, _, v in changes},
+              {d: v for _, d, _, v in point}, aovs, job_id)
+    try:
+        loaded = job.load_scene(f"{reader.label}: job {index} ({name}, scene {scene.ref!r})",
+                                like=validated.get(job.render_key))
+    except InputError as error:
+        raise error.within(cls=JobsError) from None
+    if job.render_key not in validated and len(validated) >= _SCENES_KEPT:
+        del validated[next(iter(validated))]  # the oldest
+    validated[job.render_key] = loaded
+    return job
 
 
 def _claim(reader: _Reader, owners: dict[str, tuple[int, str]], job: Job, where: str) -> None:
@@ -589,9 +625,10 @@ def load_jobs(jobs: str | os.PathLike[str] | Mapping[str, Any], *,
     width = len(str(max(len(plan) - 1, 0)))
     fixed = _fixed_tables()
     owners: dict[str, tuple[int, str]] = {}
+    validated: dict[str, Scene] = {}
     made = []
     for index, (base, point) in enumerate(plan):
-        job = _make_job(reader, base, point, index, width, aovs, fixed)
+        job = _make_job(reader, base, point, index, width, aovs, fixed, validated)
         _claim(reader, owners, job, base.template.where)
         made.append(job)
     return made

@@ -9,6 +9,7 @@ defaults are in `phonglab.scene.schema`.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
@@ -36,7 +37,7 @@ from .schema import MAX_COLOUR, MAX_DEPTH, MODEL_FLAGS, SCHEMA, SECTIONS, json_s
 from .types import OutputSettings, RenderSettings, Scene, SpectralScene
 
 __all__ = ["DEFAULT_SCENE", "SCHEMA", "Scene", "SceneError", "json_schema", "load_scene", "scene_from_dict",
-           "scene_from_toml"]
+           "scene_from_toml", "scene_with_output"]
 # SCHEMA and json_schema are defined in .schema; callers that import them from here keep working.
 
 DEFAULT_SCENE = Path(__file__).parent.parent / "data" / "scenes" / "default.toml"
@@ -499,6 +500,27 @@ def scene_from_dict(data: Mapping[str, Any], *, label: str = "<scene>", folder: 
         ambient = global_ambient if global_ambient is not None else render.model.global_ambient
         spectral = SpectralScene(context.colorimetry, spectral_materials, spectral_lights, ambient)
     return Scene(camera, materials, lights, objects, render, output, source, sha256, spectral)
+
+
+def scene_with_output(scene: Scene, data: Mapping[str, Any], *, label: str = "<scene>",
+                      sha256: str | None = None, source: Path | None = None) -> Scene:
+    """`scene_from_dict` of ``data``, a document equal to the one ``scene`` was read from but for its ``[output]``.
+
+    Only that table is read (the rest is ``scene``'s, valid already): the same scene, or for a bad ``[output]``
+    the same error, as ``scene_from_dict(data, label=label, sha256=sha256, source=source)`` at a small part of
+    its cost (the jobs of an exposure or display sweep).
+
+    Raises
+    ------
+    SceneError
+        For anything wrong in ``data``'s ``[output]``, with ``source=label``, the key path and the value.
+    """
+    context = _Context(label, Path.cwd())
+    raw = data.get("output")
+    _check_depth({} if raw is None else {"output": raw}, context)
+    output = _output(raw, context)
+    return dataclasses.replace(scene, output=output, source=source,
+                               sha256=dict_digest(data) if sha256 is None else sha256)
 
 
 def load_scene(path: str | Path, overrides: Mapping[tuple[str | int, ...], object] | None = None) -> Scene:
