@@ -1,10 +1,10 @@
-"""The vectorisable power used by the kernel, against float64 x**y."""
+"""The vectorisable power used by the kernel, against float64 x**y; the kernel's intrinsics."""
 
 import numba
 import numpy as np
 import pytest
 
-from phonglab.shading._fastmath import power, select
+from phonglab.shading._fastmath import power, prefetch, select
 
 
 @numba.njit
@@ -21,6 +21,16 @@ def select_all(condition, a, b):
     for i in range(a.shape[0]):
         out[i] = select(condition[i], a[i], b[i])
     return out
+
+
+@numba.njit
+def prefetch_all(values, ids):
+    total = 0.0
+    for i in range(values.shape[0]):
+        prefetch(values, i + 16)  # past the end too: a prefetch never faults
+        prefetch(ids, i)
+        total += values[i]
+    return total
 
 
 class TestPower:
@@ -48,3 +58,9 @@ class TestPower:
     def test_select(self):
         np.testing.assert_array_equal(select_all(np.array([True, False]), np.array([1.0, 2.0]),
                                                  np.array([3.0, 4.0])), [1.0, 4.0])
+
+
+def test_prefetch_emits_prefetch_instructions_and_reads_nothing():
+    values = np.arange(4, dtype=np.float32)
+    assert prefetch_all(values, np.zeros(4, np.int32)) == 6.0
+    assert "prefetcht0" in next(iter(prefetch_all.inspect_asm().values()))

@@ -4,7 +4,8 @@
 polynomials on the IEEE-754 fields (read and written with 32-bit integer intrinsics), so the loops that call
 it vectorise once LLVM inlines it; its relative error is within a few float32 ulps of ``x ** y`` (measured in
 tests/shading/test_fastmath.py). In float64 it is ``x ** y``. `select` is a branch-free choice,
-`prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled.
+`prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled, `prefetch` asks the
+CPU to load a cache line ahead of its use.
 
 These functions are compiled into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
 ``kernel.py`` alone: after editing this file in a source checkout, touch ``kernel.py`` (or clear its
@@ -18,12 +19,13 @@ from typing import Any, Protocol, TypeVar, cast
 
 import numba
 import numpy as np
-from numba.core import types
+from llvmlite import ir  # type: ignore[import-untyped]
+from numba.core import cgutils, types
 from numba.core.typing.templates import Signature
 from numba.extending import intrinsic, overload
 from numba.np import numpy_support
 
-__all__ = ["like", "no_inline", "power", "prefer_vector_width", "select"]
+__all__ = ["like", "no_inline", "power", "prefer_vector_width", "prefetch", "select"]
 
 _LN2 = 0.6931471805599453
 _SQRT2 = 1.4142135623730951
@@ -136,6 +138,29 @@ def _no_inline_intrinsic(typingctx: object) -> _Typed:
     return types.none(), codegen
 
 
+def _prefetch_intrinsic(typingctx: object, array: types.Type, index: types.Type) -> _Typed | None:
+    """Ask the CPU to bring the cache line of ``array[index]`` (a 1-d array, an integer index) into its caches.
+
+    LLVM's ``llvm.prefetch`` (read, keep in all cache levels); nothing is read, and an index out of the
+    array's bounds is harmless (a prefetch never faults).
+    """
+    if not (isinstance(array, types.Array) and array.ndim == 1 and isinstance(index, types.Integer)):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
+        view = context.make_array(signature.args[0])(context, builder, value=args[0])
+        item = cgutils.get_item_pointer(  # type: ignore[no-untyped-call]
+            context, builder, signature.args[0], view, [args[1]])
+        address = builder.bitcast(item, cgutils.voidptr_t)
+        i32 = ir.IntType(32)
+        function = cgutils.get_or_insert_function(  # type: ignore[no-untyped-call]
+            builder.module, ir.FunctionType(ir.VoidType(), [cgutils.voidptr_t, i32, i32, i32]), "llvm.prefetch.p0")
+        builder.call(function, [address, ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return types.none(array, index), codegen
+
+
 # numba calls an intrinsic without its typing context: the casts give the type checker the signatures that
 # numba code sees (the builders above describe them in numba's own types).
 _exponent_mantissa = cast(Callable[[np.float32], tuple[np.float32, np.float32]],
@@ -144,6 +169,7 @@ _two_to = cast(Callable[[np.float32], np.float32], intrinsic(_two_to_intrinsic))
 select = cast(_Select, intrinsic(_select_intrinsic))
 prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
 no_inline = cast(Callable[[], None], intrinsic(_no_inline_intrinsic))
+prefetch = cast(Callable[[np.ndarray, int], None], intrinsic(_prefetch_intrinsic))
 
 
 @numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")

@@ -23,7 +23,10 @@ of one material makes one pass), into twelve rows of terms (emission, ambient, d
 without AOVs, the light terms go into fewer sums: `_add_light`); `_finish` sums the terms into the radiance,
 which is copied out (with the AOVs). Every loop over samples has no branches and vectorises; the loops over
 a block's rows have a compile-time trip count (a last, partial block is padded), so LLVM compiles no
-remainder loops for them.
+remainder loops for them. The parts get the scratch and the light table whole, with offsets and indices, not
+views of them (numba would update a view's reference count, an atomic instruction on a count the threads
+share, at every call), and the kernel asks for the lines of the block after next ahead of time
+(`_prefetch_block`): a block is read from memory once, its light loops take longer than the load.
 
 **Compile time.** Each part is a function of its own, compiled once per process and signature, with no Python
 or C entry point (`_PART`), and marked ``noinline`` (`no_inline`): numba links a callee's code into its
@@ -58,7 +61,7 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 
-from ._fastmath import like, no_inline, power, prefer_vector_width, select
+from ._fastmath import like, no_inline, power, prefer_vector_width, prefetch, select
 from ._threads import map_ranges
 from .weights import COS_CUTOFF, EXPONENT, HAS_SPOT, KC, KL, KQ, POSITIONAL, SX, SY, SZ, X, Y, Z, coordinate_limit
 
@@ -164,8 +167,8 @@ def _positional_loop(blinn: bool, spot: bool) -> Callable[..., float]:
     """
 
     @_jit
-    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
-        """Write the factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ into the `_G` rows.
+    def loop(rows: np.ndarray, lights: np.ndarray, k: int) -> float:  # pragma: no cover (numba)
+        """Write light ``k``'s factors att·spot, att·spot·(n·d), att·spot·f·(r·v)^σ into the `_G` rows.
 
         spot is 1 for a point light, and for a spot light (−s·d)^τ inside its cone (cos ≥ cos δ), 0 outside.
 
@@ -174,8 +177,10 @@ def _positional_loop(blinn: bool, spot: bool) -> Callable[..., float]:
         """
         prefer_vector_width(512)  # AVX-512's registers where the CPU has them
         no_inline()
-        lx, ly, lz, k_c, k_l, k_q = light[X], light[Y], light[Z], light[KC], light[KL], light[KQ]
-        sx, sy, sz, cos_cutoff, tau = light[SX], light[SY], light[SZ], light[COS_CUTOFF], light[EXPONENT]
+        lx, ly, lz = lights[k, X], lights[k, Y], lights[k, Z]
+        k_c, k_l, k_q = lights[k, KC], lights[k, KL], lights[k, KQ]
+        sx, sy, sz = lights[k, SX], lights[k, SY], lights[k, SZ]
+        cos_cutoff, tau = lights[k, COS_CUTOFF], lights[k, EXPONENT]
         zero, one = like(lx, 0), like(lx, 1)
         zero_attenuation = zero  # counted in the samples' type: an int64 sum would halve the vector width
         for j in range(_BLOCK):
@@ -201,14 +206,15 @@ def _directional_loop(blinn: bool) -> Callable[..., float]:
     """The loop of a directional light: factors 1, n·d, f·(r·v)^σ (d: its unit vector towards the light)."""
 
     @_jit
-    def loop(rows: np.ndarray, light: np.ndarray) -> float:  # pragma: no cover (numba)
-        """Write the factors into the `_G` rows; return 0 (no attenuation to be zero)."""
+    def loop(rows: np.ndarray, lights: np.ndarray, k: int) -> float:  # pragma: no cover (numba)
+        """Write light ``k``'s factors into the `_G` rows; return 0 (no attenuation to be zero)."""
         prefer_vector_width(512)
         no_inline()
-        zero, one = like(light[X], 0), like(light[X], 1)
-        length = math.sqrt(light[X] * light[X] + light[Y] * light[Y] + light[Z] * light[Z])
+        x, y, z = lights[k, X], lights[k, Y], lights[k, Z]
+        zero, one = like(x, 0), like(x, 1)
+        length = math.sqrt(x * x + y * y + z * z)
         inv = select(length > zero, one / length, zero)
-        dx, dy, dz = light[X] * inv, light[Y] * inv, light[Z] * inv
+        dx, dy, dz = x * inv, y * inv, z * inv
         for j in range(_BLOCK):
             rows[_GA + j] = one
             rows[_GD + j], rows[_GS + j] = _lit_terms(
@@ -229,51 +235,84 @@ _spot_phong, _spot_blinn = _positional_loop(False, True), _positional_loop(True,
 
 
 @_jit
-def _deinterleave(flat: np.ndarray, start: int, count: int, rows: np.ndarray) -> None:  # pragma: no cover
-    """Copy samples [start, start + count) of a flat (3n,) array into the three (x, y, z) rows of ``rows``.
+def _deinterleave(points: np.ndarray, normals: np.ndarray, start: int, count: int,
+                  rows: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Copy samples [start, start + count) of the flat (3n,) points and normals into their x, y, z rows.
 
-    ``rows`` is (3 · `_BLOCK`,); the rest of the block repeats the last sample.
+    The rest of the block repeats the last sample. (Offsets into the rows, not views of them: a view is an
+    array of its own, whose reference count numba would update on every call, with atomic instructions.)
     """
     prefer_vector_width(512)
     no_inline()
     base = _U3 * np.uint64(start)
     for j in range(count):  # unsigned indices: no wrap-around selects, so LLVM vectorises the stride-3 reads
         k = base + _U3 * np.uint64(j)
-        rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j] = flat[k], flat[k + _U1], flat[k + _U2]
+        rows[_PX + j], rows[_PY + j], rows[_PZ + j] = points[k], points[k + _U1], points[k + _U2]
+        rows[_NX + j], rows[_NY + j], rows[_NZ + j] = normals[k], normals[k + _U1], normals[k + _U2]
+    last = count - 1
     for j in range(count, _BLOCK):
-        rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j] = rows[count - 1], rows[_BLOCK + count - 1], rows[
-            2 * _BLOCK + count - 1]
+        rows[_PX + j], rows[_PY + j], rows[_PZ + j] = rows[_PX + last], rows[_PY + last], rows[_PZ + last]
+        rows[_NX + j], rows[_NY + j], rows[_NZ + j] = rows[_NX + last], rows[_NY + last], rows[_NZ + last]
 
 
 @_jit
-def _interleave(rows: np.ndarray, start: int, count: int, flat: np.ndarray) -> None:  # pragma: no cover
-    """Copy the first ``count`` columns of the (3 · `_BLOCK`,) ``rows`` into samples [start, start + count)."""
+def _interleave(rows: np.ndarray, row: int | np.int64, base: int, count: int,
+                flat: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Copy the first ``count`` columns of the x, y, z rows from ``rows[row]`` on into ``flat[base:]``, as xyz."""
     prefer_vector_width(512)
     no_inline()
-    base = _U3 * np.uint64(start)
+    x, y, z = np.uint64(row), np.uint64(row + _BLOCK), np.uint64(row + 2 * _BLOCK)
     for j in range(count):
-        k = base + _U3 * np.uint64(j)
-        flat[k], flat[k + _U1], flat[k + _U2] = rows[j], rows[_BLOCK + j], rows[2 * _BLOCK + j]
+        k = np.uint64(base) + _U3 * np.uint64(j)
+        flat[k], flat[k + _U1], flat[k + _U2] = rows[x + np.uint64(j)], rows[y + np.uint64(j)], rows[z + np.uint64(j)]
+
+
+_LINE = 16
+"""float32 values per cache line (64 bytes): the step of `_prefetch_block` (float64 takes every other line)."""
+
+_AHEAD = 2
+"""Blocks between the one `_prefetch_block` asks for and the one being shaded."""
+
+
+@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
+def _prefetch_block(start: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
+                    front_facing: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Ask the CPU to load the cache lines of the block of samples from ``start`` on (none past the arrays).
+
+    A block's samples are read once and its light loops run far longer than a load from memory, which the
+    CPU's own prefetchers do not start early enough: asked `_AHEAD` blocks ahead, the lines are in the cache
+    in time.
+    """
+    base = 3 * start
+    for i in range(0, 3 * _BLOCK, _LINE):
+        prefetch(points, base + i)
+        prefetch(normals, base + i)
+        prefetch(out, base + i)
+    for i in range(0, _BLOCK, _LINE):
+        prefetch(material_ids, start + i)
+    prefetch(front_facing, start)
 
 
 @_jit
 def _load_block(
-    start: int, count: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
-    front_facing: np.ndarray, shininess: np.ndarray, eye: np.ndarray, view: np.ndarray, limits: np.ndarray,
-    n_front: int, local_viewer: bool, two_sided: bool, rows: np.ndarray, mat: np.ndarray,
+    start: int, count: int, material_ids: np.ndarray, front_facing: np.ndarray, shininess: np.ndarray,
+    eye: np.ndarray, view: np.ndarray, limits: np.ndarray, n_front: int, local_viewer: bool, two_sided: bool,
+    rows: np.ndarray, mat: np.ndarray,
 ) -> float:  # pragma: no cover (numba)
-    """Copy samples [start, start + count) of the flat (3n,) arrays into the rows; count refusals.
+    """Complete the rows of samples [start, start + count), whose points and normals are in them; count refusals.
 
-    The rest of the block repeats the last sample, but for its position, NaN. Writes positions, unit (and
-    for back faces flipped) normals, the unit vector to the viewer, the material rows (``mat``, a back face's
-    counted from ``n_front``) and σ. A sample that is not finite or has a zero normal is shaded black (its
-    normal and position written as 0). Returns how many of the ``count`` samples
-    lie outside ``limits`` (coordinate limit, then the range of the normals' squared length).
+    The points and normals are those `_deinterleave` copied (the rest of the block repeating the last sample).
+    Writes positions (NaN for the rest of the block), unit (and for back faces flipped) normals, the unit
+    vector to the viewer, the material rows (``mat``, a back face's counted from ``n_front``) and σ. A sample
+    that is not finite or has a zero normal is shaded black (its normal and position written as 0). Returns
+    how many of the ``count`` samples lie outside ``limits`` (coordinate limit, then the range of the normals'
+    squared length).
+
+    It calls no other part: numba updates the reference counts of a function's arrays on entry and exit
+    where it calls one (atomic instructions, on counts the threads share).
     """
     prefer_vector_width(512)
     no_inline()
-    _deinterleave(points, start, count, rows[_PX : _PX + 3 * _BLOCK])
-    _deinterleave(normals, start, count, rows[_NX : _NX + 3 * _BLOCK])
     for j in range(count):
         i = np.uint64(start) + np.uint64(j)
         mat[j] = material_ids[i] + select(two_sided & (not front_facing[i]), n_front, material_ids.dtype.type(0))
@@ -453,26 +492,27 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
         for b in range(first, last):
             start = b * _BLOCK
             count = min(_BLOCK, n_samples - start)
-            refused += _load_block(start, count, points, normals, material_ids, front_facing, shininess, eye, view,
-                                   limits, n_front, local_viewer, two_sided, rows, mat)
+            _prefetch_block(start + _AHEAD * _BLOCK, points, normals, material_ids, front_facing, out)
+            _deinterleave(points, normals, start, count, rows)
+            refused += _load_block(start, count, material_ids, front_facing, shininess, eye, view, limits, n_front,
+                                   local_viewer, two_sided, rows, mat)
             distinct = _start_block(mat, found, emission, global_ambient, rows)
-            for k in range(lights.shape[0]):
-                light = lights[k]
-                if directional and light[POSITIONAL] == 0:
+            for k in range(lights.shape[0]):  # lights[k], a view, would cost two atomic updates of its count
+                if directional and lights[k, POSITIONAL] == 0:
                     if blinn:
-                        _directional_blinn(rows, light)
+                        _directional_blinn(rows, lights, k)
                     else:
-                        _directional_phong(rows, light)
-                elif spot and light[HAS_SPOT] != 0:
-                    zero_attenuation += _spot_blinn(rows, light) if blinn else _spot_phong(rows, light)
+                        _directional_phong(rows, lights, k)
+                elif spot and lights[k, HAS_SPOT] != 0:
+                    zero_attenuation += _spot_blinn(rows, lights, k) if blinn else _spot_phong(rows, lights, k)
                 elif point:
-                    zero_attenuation += _point_blinn(rows, light) if blinn else _point_phong(rows, light)
+                    zero_attenuation += _point_blinn(rows, lights, k) if blinn else _point_phong(rows, lights, k)
                 _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
             non_finite += _finish(count, rows, clamp, separate, write_aovs)
-            _interleave(rows[_GA : _GA + 3 * _BLOCK], start, count, out)
+            _interleave(rows, np.int64(_GA), 3 * start, count, out)  # an int64, as below: one compilation
             if write_aovs:
                 for t in range(_TERMS):
-                    _interleave(rows[_TERM + 3 * t * _BLOCK : _TERM + 3 * (t + 1) * _BLOCK], start, count, aovs[t])
+                    _interleave(rows, _TERM + 3 * t * _BLOCK, 3 * (t * n_samples + start), count, aovs)
         return refused, zero_attenuation, non_finite
 
     return kernel
@@ -536,7 +576,7 @@ def shade_kernel(
     limits = np.array([coordinate_limit(dtype), info.tiny, info.max], dtype)
     arguments = (points.reshape(-1), normals.reshape(-1), material_ids, front_facing, lights, w_ambient, w_diffuse,
                  w_specular, emission, global_ambient, shininess, eye, view, limits, flags, out.reshape(-1),
-                 aovs.reshape(4, -1))
+                 aovs.reshape(-1))
     n_blocks = (len(material_ids) + _BLOCK - 1) // _BLOCK
     runs = map_ranges(lambda first, last: kernel(first, last, *arguments, _scratch(dtype)), n_blocks)
     counters: np.ndarray = np.array(runs, dtype=np.int64).sum(axis=0)
