@@ -220,3 +220,31 @@ def test_a_groups_files_are_written_several_jobs_at_once_and_recorded_in_batch_o
     assert len(writers) == 8 and len(set(writers)) > 1 and all(n.startswith("phonglab-batch-write") for n in writers)
     assert [r["index"] for r in job_records(outdir)] == list(range(8))
     assert outputs(outdir) == reference
+
+
+def test_in_this_process_a_jobs_files_are_written_while_the_jobs_after_it_render(reference, tmp_path, monkeypatch):
+    import threading
+
+    import phonglab.output
+
+    run_module = sys.modules["phonglab.batch.run"]
+    last = load_jobs(SWEEP)[-1].name
+    first_written, seen = threading.Event(), []
+    real_record, real_png = run_module._record, phonglab.output._display_png
+
+    def record(job, *args):
+        made = real_record(job, *args)
+        if job.index == 0:
+            first_written.set()
+        return made
+
+    def png(rgb, space, settings, attributes, tag):
+        if settings.name == last:  # the last job's PNG waits for the first job's files
+            seen.append(first_written.wait(60))
+        return real_png(rgb, space, settings, attributes, tag)
+
+    monkeypatch.setattr(run_module, "_record", record)
+    monkeypatch.setattr(phonglab.output, "_display_png", png)
+    result = run(SWEEP, tmp_path, workers=0)
+    assert result.exit_code == 0 and outputs(tmp_path) == reference
+    assert seen == [True]

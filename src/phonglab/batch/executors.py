@@ -18,6 +18,7 @@ executor yields ``(job, result)`` pairs as groups finish, where ``result`` is wh
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import contextvars
 import errno
@@ -31,7 +32,7 @@ import traceback
 import uuid
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.context import BaseContext
 from typing import TYPE_CHECKING, Any
@@ -105,13 +106,31 @@ def render_group(group: Group) -> list[dict[str, Any]]:
         jobs whose trace and whose render it reused, for the others), ``worker`` (host and process id) and
         ``phonglab_version``.
     """
+    return list(_group_results(group))
+
+
+def _group_results(group: Group) -> Iterator[dict[str, Any]]:
+    """`render_group`'s results in its order, each as soon as it and those before it are finished.
+
+    Jobs are started one after another (shaded where their render is new, their EXR encoded, their PNG
+    submitted); between two starts, the results finished by then are yielded, so the caller's code runs while
+    the group's later jobs render, under the group's render lock and its capture of warnings. The last result
+    comes after the group is done.
+    """
     import socket
 
     worker = {"host": socket.gethostname(), "pid": os.getpid()}
     shared = _Shared(group)
+    started: collections.deque[_Started] = collections.deque()
     with _RENDER_LOCK, _JobWarnings() as warned, shared.encoder:
-        finishers = [_job_result(job, shared, worker, warned) for job in group]
-        return [finish() for finish in finishers]
+        for job in group:
+            started.append(_start_job(job, shared, worker, warned))
+            while len(started) > 1 and started[0].ready():
+                yield started.popleft().finish()
+        while len(started) > 1:
+            yield started.popleft().finish()
+        last = started.popleft().finish()
+    yield last
 
 
 class _Shared:
@@ -190,33 +209,41 @@ class _JobWarnings:
             _JOB_WARNINGS.reset(token)
 
 
-def _job_result(job: Job, shared: _Shared, worker: dict[str, Any],
-                warned: _JobWarnings) -> Callable[[], dict[str, Any]]:
-    """Start one job (tracing and shading into ``shared`` what it does not hold yet); returns its finisher.
-
-    The finisher waits for the job's PNG and returns its result.
-    """
+def _start_job(job: Job, shared: _Shared, worker: dict[str, Any], warned: _JobWarnings) -> _Started:
+    """Start one job: trace and shade into ``shared`` what it does not hold yet, encode its EXR, submit its PNG."""
     result: dict[str, Any] = {"worker": worker, "phonglab_version": __version__, "warnings": [], "timings": {}}
     if job is not shared.first:
         result["reused_trace"] = shared.first.name
     if job is not shared.firsts[job.render_key]:
         result["reused_render"] = shared.firsts[job.render_key].name
-    files = None
     with warned.job(result["warnings"]):
         try:
-            files = _render_files(job, shared, result["timings"])
+            return _Started(result, _encode_files(job, shared, result["timings"]))
         except Exception as error:
             _failed(result, error)
+    return _Started(result, None)
 
-    def finish() -> dict[str, Any]:
-        if files is not None:
+
+class _Started:
+    """A started job: its result so far and its files, the PNG still on its way (None where the job failed)."""
+
+    def __init__(self, result: dict[str, Any], files: tuple[bytes, Future[bytes]] | None) -> None:
+        self.result = result
+        self.files = files
+
+    def ready(self) -> bool:
+        """Whether `finish` would return at once."""
+        return self.files is None or self.files[1].done()
+
+    def finish(self) -> dict[str, Any]:
+        """The job's result, once its PNG is made (``files`` when it succeeded)."""
+        if self.files is not None:
+            exr, png = self.files
             try:
-                result.update(files=files(), status="ok")
+                self.result.update(files=dict(zip(OUTPUT_KINDS, (exr, png.result()), strict=True)), status="ok")
             except Exception as error:
-                _failed(result, error)
-        return result
-
-    return finish
+                _failed(self.result, error)
+        return self.result
 
 
 def _failed(result: dict[str, Any], error: Exception) -> None:
@@ -224,11 +251,11 @@ def _failed(result: dict[str, Any], error: Exception) -> None:
     result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
 
 
-def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> Callable[[], dict[str, bytes]]:
+def _encode_files(job: Job, shared: _Shared, timings: dict[str, float]) -> tuple[bytes, Future[bytes]]:
     """Validate ``job``, trace and shade it unless ``shared`` holds that (or its error), encode its EXR.
 
-    Returns what waits for its PNG and gives kind → file bytes; fills in ``timings`` (s; ``encode`` from the
-    start of its EXR until its PNG is made).
+    Returns the EXR file and the future PNG file; fills in ``timings`` (s; ``encode`` from the start of its
+    EXR until its PNG is made, once it is).
     """
     from ..render import shade_scene, trace_scene
 
@@ -241,13 +268,8 @@ def _render_files(job: Job, shared: _Shared, timings: dict[str, float]) -> Calla
                           "shade")
     start = time.perf_counter()
     exr, png = shared.encoder.submit(scene, rendered)
-
-    def files() -> dict[str, bytes]:
-        made = dict(zip(OUTPUT_KINDS, (exr, png.result()), strict=True))
-        timings["encode"] = time.perf_counter() - start
-        return made
-
-    return files
+    png.add_done_callback(lambda _: timings.__setitem__("encode", time.perf_counter() - start))
+    return exr, png
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -311,8 +333,9 @@ def _pairs(group: Group, results: Sequence[dict[str, Any]]) -> Outcomes:
 
 
 def _in_process(groups: Sequence[Group]) -> Outcomes:
+    """Render in this process, each job's result as soon as it is finished (`_group_results`)."""
     for group in groups:
-        yield from _pairs(group, render_group(group))
+        yield from zip(group, _group_results(group), strict=True)
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ import hashlib
 import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence, Set
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -286,40 +286,31 @@ def run(
         started = time.time()
         last_of_group = {group[-1].name for group in groups}
         done = 0
-        for finished in _group_outcomes(outcomes, last_of_group):
-            for record in _write_group(finished, outdir, started):
-                done += 1
-                manifest.append(record, durable=record["name"] in last_of_group)  # a group's records together
-                records[record["name"]] = record
-                if progress is not None:
-                    progress(done, len(to_run), record)
+        with ThreadPoolExecutor(max_workers=_WRITERS, thread_name_prefix="phonglab-batch-write") as writers:
+            for written in _written_groups(outcomes, last_of_group, writers, outdir, started):
+                for record in written:
+                    done += 1
+                    manifest.append(record, durable=record["name"] in last_of_group)  # a group's records together
+                    records[record["name"]] = record
+                    if progress is not None:
+                        progress(done, len(to_run), record)
     return result
 
 
-def _group_outcomes(outcomes: Iterator[tuple[Job, dict[str, Any]]],
-                    last_of_group: Set[str]) -> Iterator[list[tuple[Job, dict[str, Any]]]]:
-    """The executor's ``(job, result)`` pairs, a render group's together (its jobs come back together anyway)."""
-    finished: list[tuple[Job, dict[str, Any]]] = []
-    for job, outcome in outcomes:
-        finished.append((job, outcome))
-        if job.name in last_of_group:
-            yield finished
-            finished = []
-    if finished:
-        yield finished
-
-
-def _write_group(finished: Sequence[tuple[Job, dict[str, Any]]], outdir: Path,
-                 started: float) -> list[dict[str, Any]]:
-    """Write a render group's files, a few jobs at a time, and return their records in the group's order.
+def _written_groups(outcomes: Iterator[tuple[Job, dict[str, Any]]], last_of_group: Set[str],
+                    writers: ThreadPoolExecutor, outdir: Path, started: float) -> Iterator[list[dict[str, Any]]]:
+    """Write each job's files as its outcome comes (on ``writers``); yield a render group's records together.
 
     Each job's two files are still written atomically, both or neither (`_record`); several jobs at once let
-    their fsyncs wait for the disk together instead of one after another.
+    their fsyncs wait for the disk together instead of one after another, and a job's files are written while
+    the jobs after it in this process still render (`phonglab.batch.executors`). The records of a group come
+    in its order once all of its files are written.
     """
-    def write(pair: tuple[Job, dict[str, Any]]) -> dict[str, Any]:
-        return _record(pair[0], pair[1], outdir, started)
-
-    if len(finished) == 1:
-        return [write(finished[0])]
-    with ThreadPoolExecutor(max_workers=_WRITERS, thread_name_prefix="phonglab-batch-write") as pool:
-        return list(pool.map(write, finished))
+    writing: list[Future[dict[str, Any]]] = []
+    for job, outcome in outcomes:
+        writing.append(writers.submit(_record, job, outcome, outdir, started))
+        if job.name in last_of_group:
+            yield [future.result() for future in writing]
+            writing = []
+    if writing:
+        yield [future.result() for future in writing]
