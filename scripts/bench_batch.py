@@ -8,9 +8,10 @@ processes, rendering, writing the files and the manifest.
 
 ``--sweep`` instead times the 12-job ``data/jobs/shininess_exposure.toml`` as a user runs it (``phonglab batch
 … -j N``, a fresh process each time, imports included) with the trace shared against ``--no-reuse`` (every job
-rendered alone), the two alternating, for ``-j 1`` and ``-j 2`` (`measure_sweep`, which ``scripts/bench.py``
-calls too). The processes run this checkout's phonglab (its ``src`` first on ``PYTHONPATH``); ``--baseline SRC``
-times another checkout's ``src`` (an older commit's ``git worktree``) the same way, interleaved with it:
+rendered alone), the two alternating, for ``-j 1`` and ``-j 2``, and in one warm process (``run(...,
+workers=0)``; `measure_sweep`, which ``scripts/bench.py`` calls too). The processes run this checkout's phonglab
+(its ``src`` first on ``PYTHONPATH``); ``--baseline SRC`` times another checkout's ``src`` (an older commit's
+``git worktree``) the same way, interleaved with it:
 
     python scripts/bench_batch.py --sweep [--repeats 5] [--baseline /tmp/base/src]
 """
@@ -18,6 +19,7 @@ times another checkout's ``src`` (an older commit's ``git worktree``) the same w
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
@@ -55,32 +57,54 @@ def _time_run(jobs: dict, workers: int) -> tuple[float, int]:
     return elapsed, len(result.jobs)
 
 
+def _env(source: Path) -> dict[str, str]:
+    """The environment of this process with ``source`` (a checkout's ``src``) first on ``PYTHONPATH``."""
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])]))
+
+
 def _time_sweep(outdir: Path, workers: int, reuse: bool, source: Path = SOURCE) -> float:
     """Wall seconds of one ``phonglab batch`` process (the phonglab in ``source``) rendering `SWEEP` into ``outdir``."""
     command = [sys.executable, "-m", "phonglab", "batch", str(SWEEP), "-o", str(outdir), "-j", str(workers), "-q"]
-    path = os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])])
     start = time.perf_counter()
-    subprocess.run(command + ([] if reuse else ["--no-reuse"]), check=True, env=dict(os.environ, PYTHONPATH=path))
+    subprocess.run(command + ([] if reuse else ["--no-reuse"]), check=True, env=_env(source))
     return time.perf_counter() - start
 
 
-def _time_in_process(outdir: Path, reuse: bool) -> tuple[float, float]:
-    """Wall and CPU seconds (all threads) of `run` rendering `SWEEP` in this process (``workers=0``)."""
+_IN_PROCESS = """
+import json, sys, time
+from pathlib import Path
+from phonglab.batch import run
+sweep, root, times = Path(sys.argv[1]), Path(sys.argv[2]), {}
+for reuse in (True, False):
+    run(sweep, root / f"warm-{reuse}", workers=0, reuse=reuse)
+for reuse in (True, False):
     wall, cpu = time.perf_counter(), time.process_time()
-    run(SWEEP, outdir, workers=0, reuse=reuse)
-    return time.perf_counter() - wall, time.process_time() - cpu
+    run(sweep, root / f"timed-{reuse}", workers=0, reuse=reuse)
+    times[reuse] = [time.perf_counter() - wall, time.process_time() - cpu]
+print(json.dumps([times[True], times[False]]))
+"""
+"""A process that runs `SWEEP` in itself (``workers=0``) once with reuse and once without to warm up, then
+prints the wall and CPU seconds (all threads) of one more run of each: ``[[wall, cpu], [wall, cpu]]``."""
+
+
+def _time_in_process(outdir: Path, source: Path = SOURCE) -> dict[bool, tuple[float, float]]:
+    """Reuse → (wall s, CPU s) of `run` rendering `SWEEP` in a process of the phonglab in ``source``, warm."""
+    printed = subprocess.run([sys.executable, "-c", _IN_PROCESS, str(SWEEP), str(outdir)], check=True,
+                             env=_env(source), capture_output=True, text=True).stdout
+    reuse, no_reuse = json.loads(printed.splitlines()[-1])
+    return {True: tuple(reuse), False: tuple(no_reuse)}
 
 
 def measure_sweep(repeat: int = 5, baseline: Path | None = None) -> dict:
     """Time `SWEEP` with the trace shared and with ``--no-reuse``, ``repeat`` times each per worker count.
 
     The two alternate within each repeat (so machine noise falls on both alike), after one untimed run of each
-    that fills numba's cache. Returns, per ``"j1"`` and ``"j2"`` (processes) and ``"j0"`` (`run` in this
-    process, warm, with CPU seconds too): both lists of wall seconds, their medians and ``speedup``
-    (no-reuse median / reuse median); ``identical_bytes``: whether the two wrote the same files. With
-    ``baseline`` (another checkout's ``src``), ``"j1 baseline"`` and ``"j2 baseline"`` too, its processes
-    alternating with this checkout's, and ``identical_bytes_baseline`` (its two runs' files; its pixels may
-    differ from this checkout's in the last bits where the renderer changed since).
+    that fills numba's cache. Returns, per ``"j1"`` and ``"j2"`` (processes) and ``"j0"`` (`run` in one
+    process, warm, a fresh one per repeat, with CPU seconds too): both lists of wall seconds, their medians and
+    ``speedup`` (no-reuse median / reuse median); ``identical_bytes``: whether the two wrote the same files.
+    With ``baseline`` (another checkout's ``src``), ``"j0 baseline"``, ``"j1 baseline"`` and ``"j2 baseline"``
+    too, its processes alternating with this checkout's, and ``identical_bytes_baseline`` (its two runs' files;
+    its pixels may differ from this checkout's in the last bits where the renderer changed since).
     """
     result: dict = {"jobs": str(SWEEP.relative_to(SWEEP.parents[2])), "repeat": repeat, "runs": {},
                     "what": "wall s of one `phonglab batch SWEEP -j N` process (imports, workers, 12 EXR + PNG)"}
@@ -94,12 +118,16 @@ def measure_sweep(repeat: int = 5, baseline: Path | None = None) -> dict:
                 _time_sweep(warm, 1, reuse, source)
                 written.append({p.name: p.read_bytes() for p in warm.iterdir() if p.suffix != ".jsonl"})
             result[f"identical_bytes{label.replace(' ', '_')}"] = written[0] == written[1] and len(written[0]) == 24
-        in_process: dict[bool, list[tuple[float, float]]] = {True: [], False: []}
+        in_process: dict[str, dict[bool, list[tuple[float, float]]]] = {label: {True: [], False: []}
+                                                                         for label in sources}
         for i in range(repeat):
-            for reuse in (True, False):
-                in_process[reuse].append(_time_in_process(root / f"j0-{reuse}-{i}", reuse))
-        result["runs"]["j0"] = _row({r: [w for w, _ in in_process[r]] for r in in_process})
-        result["runs"]["j0"]["cpu"] = _row({r: [c for _, c in in_process[r]] for r in in_process})
+            for label, source in sources.items():
+                for reuse, times in _time_in_process(root / f"j0{label.strip()}-{i}", source).items():
+                    in_process[label][reuse].append(times)
+        for label in sources:
+            runs = in_process[label]
+            result["runs"][f"j0{label}"] = _row({r: [w for w, _ in runs[r]] for r in runs})
+            result["runs"][f"j0{label}"]["cpu"] = _row({r: [c for _, c in runs[r]] for r in runs})
         for workers in (1, 2):
             times: dict[str, dict[bool, list[float]]] = {label: {True: [], False: []} for label in sources}
             for i in range(repeat):
@@ -122,14 +150,21 @@ def _print_sweep(result: dict) -> None:
     baseline = f" (baseline: {result['identical_bytes_baseline']})" if "identical_bytes_baseline" in result else ""
     print(f"{result['jobs']}: {result['what']}, median of {result['repeat']}; "
           f"identical bytes: {result['identical_bytes']}{baseline}")
-    for name, row in result["runs"].items():
-        runs = " ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(row["reuse_s"], row["no_reuse_s"], strict=True))
-        print(f"-{name[0]} {name[1:]:<10}: reuse {row['reuse_median_s']:.2f} s, "
-              f"--no-reuse {row['no_reuse_median_s']:.2f} s → {row['speedup']:.2f}× faster  (reuse/no-reuse: {runs})")
+    runs = result["runs"]
+    for name, row in runs.items():
+        pairs = " ".join(f"{a:.3f}/{b:.3f}" for a, b in zip(row["reuse_s"], row["no_reuse_s"], strict=True))
+        print(f"-{name[0]} {name[1:]:<10}: reuse {row['reuse_median_s']:.3f} s, --no-reuse "
+              f"{row['no_reuse_median_s']:.3f} s → {row['speedup']:.2f}× faster  (reuse/no-reuse: {pairs})")
         if "cpu" in row:
             cpu = row["cpu"]
-            print(f"     CPU: reuse {cpu['reuse_median_s']:.2f} s, --no-reuse {cpu['no_reuse_median_s']:.2f} s → "
+            print(f"     CPU: reuse {cpu['reuse_median_s']:.3f} s, --no-reuse {cpu['no_reuse_median_s']:.3f} s → "
                   f"{cpu['speedup']:.2f}× less")
+    for name in ("j0", "j1", "j2"):
+        if f"{name} baseline" in runs:
+            mine, base = runs[name], runs[f"{name} baseline"]
+            print(f"-{name[0]} {name[1:]}: reuse {mine['reuse_median_s']:.3f} s → "
+                  f"{base['no_reuse_median_s'] / mine['reuse_median_s']:.2f}× faster than the baseline's --no-reuse, "
+                  f"{base['reuse_median_s'] / mine['reuse_median_s']:.2f}× than its reuse")
 
 
 def main() -> None:
