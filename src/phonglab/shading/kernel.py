@@ -374,7 +374,7 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
             found[distinct] = mat[j]
             distinct += 1
     zero = like(rows[0], 0)
-    for r in range(_TERM, _ROWS * _BLOCK):
+    for r in range(_TERM + 6 * _BLOCK, _ROWS * _BLOCK):  # every sample's emission and ambient are set below
         rows[r] = zero
     for q in range(distinct):
         m = found[q]
@@ -396,7 +396,8 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
 
     ``sums`` says how many of them are kept apart: 3 (ambient, diffuse, specular: for AOVs), 2 (ambient plus
     diffuse, specular: for a separately clamped specular term) or 1 (all three in the ambient rows, the others
-    staying 0). Fewer sums, fewer rows read and written per sample.
+    staying 0). Fewer sums, fewer rows read and written per sample. (A block of one material with one sum
+    takes `_add_light_uniform`.)
     """
     prefer_vector_width(512)
     no_inline()
@@ -422,6 +423,26 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
                     here = mat[j] == m
                     rows[ra + j] += select(here, rows[_GA + j] * wa + rows[_GD + j] * wd + rows[_GS + j] * ws,
                                            zero)
+
+
+@_jit
+def _add_light_uniform(m: int, k: int, w_ambient: np.ndarray, w_diffuse: np.ndarray, w_specular: np.ndarray,
+                       rows: np.ndarray) -> None:  # pragma: no cover (numba)
+    """`_add_light` with one sum for a block whose samples all have material row ``m``.
+
+    One loop for the three channels and no selects: the same sums, with the factors read once.
+    """
+    prefer_vector_width(512)
+    no_inline()
+    wa0, wa1, wa2 = w_ambient[m, k, 0], w_ambient[m, k, 1], w_ambient[m, k, 2]
+    wd0, wd1, wd2 = w_diffuse[m, k, 0], w_diffuse[m, k, 1], w_diffuse[m, k, 2]
+    ws0, ws1, ws2 = w_specular[m, k, 0], w_specular[m, k, 1], w_specular[m, k, 2]
+    r0, r1, r2 = _TERM + 3 * _BLOCK, _TERM + 4 * _BLOCK, _TERM + 5 * _BLOCK
+    for j in range(_BLOCK):
+        ga, gd, gs = rows[_GA + j], rows[_GD + j], rows[_GS + j]
+        rows[r0 + j] += ga * wa0 + gd * wd0 + gs * ws0
+        rows[r1 + j] += ga * wa1 + gd * wd1 + gs * ws1
+        rows[r2 + j] += ga * wa2 + gd * wd2 + gs * ws2
 
 
 @numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
@@ -497,6 +518,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
             refused += _load_block(start, count, material_ids, front_facing, shininess, eye, view, limits, n_front,
                                    local_viewer, two_sided, rows, mat)
             distinct = _start_block(mat, found, emission, global_ambient, rows)
+            uniform = distinct == 1 and sums == 1
             for k in range(lights.shape[0]):  # lights[k], a view, would cost two atomic updates of its count
                 if directional and lights[k, POSITIONAL] == 0:
                     if blinn:
@@ -507,7 +529,10 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
                     zero_attenuation += _spot_blinn(rows, lights, k) if blinn else _spot_phong(rows, lights, k)
                 elif point:
                     zero_attenuation += _point_blinn(rows, lights, k) if blinn else _point_phong(rows, lights, k)
-                _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
+                if uniform:
+                    _add_light_uniform(found[0], k, w_ambient, w_diffuse, w_specular, rows)
+                else:
+                    _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
             non_finite += _finish(count, rows, clamp, separate, write_aovs)
             _interleave(rows, np.int64(_GA), 3 * start, count, out)  # an int64, as below: one compilation
             if write_aovs:
