@@ -178,9 +178,11 @@ def _paeth(left: NDArray[np.uint8], up: NDArray[np.uint8], upper_left: NDArray[n
     pa = np.maximum(b, c) - np.minimum(b, c)
     pb = np.maximum(a, c) - np.minimum(a, c)
     same_sign = (b >= c) == (a >= c)
-    use_a = np.where(same_sign, pa <= pb, pa <= pb >> 1)
+    use_a = (same_sign & (pa <= pb)) | (~same_sign & (pa <= pb >> 1))
     use_b = same_sign | (pb <= pa >> 1)
-    return np.where(use_a, a, np.where(use_b, b, c))
+    mask_a, mask_b = np.negative(use_a.view(np.uint8)), np.negative(use_b.view(np.uint8))  # all ones where true
+    chosen: NDArray[np.uint8] = (a & mask_a) | (~mask_a & ((b & mask_b) | (~mask_b & c)))  # bitwise, not np.where
+    return chosen
 
 
 def _signed_cost(filtered: NDArray[np.uint8]) -> NDArray[np.uint32]:
