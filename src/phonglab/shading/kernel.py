@@ -426,17 +426,15 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
 
 
 @_jit
-def _add_light_uniform(m: int, k: int, w_ambient: np.ndarray, w_diffuse: np.ndarray, w_specular: np.ndarray,
-                       rows: np.ndarray) -> None:  # pragma: no cover (numba)
-    """`_add_light` with one sum for a block whose samples all have material row ``m``.
+def _add_light_uniform(wa0: float, wa1: float, wa2: float, wd0: float, wd1: float, wd2: float, ws0: float,
+                       ws1: float, ws2: float, rows: np.ndarray) -> None:  # pragma: no cover (numba)
+    """`_add_light` with one sum for a block of one material, whose weights for the light are given (R, G, B).
 
-    One loop for the three channels and no selects: the same sums, with the factors read once.
+    One loop for the three channels and no selects: the same sums, with the factors read once. (The weights
+    come as numbers: an array argument is passed as about ten.)
     """
     prefer_vector_width(512)
     no_inline()
-    wa0, wa1, wa2 = w_ambient[m, k, 0], w_ambient[m, k, 1], w_ambient[m, k, 2]
-    wd0, wd1, wd2 = w_diffuse[m, k, 0], w_diffuse[m, k, 1], w_diffuse[m, k, 2]
-    ws0, ws1, ws2 = w_specular[m, k, 0], w_specular[m, k, 1], w_specular[m, k, 2]
     r0, r1, r2 = _TERM + 3 * _BLOCK, _TERM + 4 * _BLOCK, _TERM + 5 * _BLOCK
     for j in range(_BLOCK):
         ga, gd, gs = rows[_GA + j], rows[_GD + j], rows[_GS + j]
@@ -530,7 +528,10 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
                 elif point:
                     zero_attenuation += _point_blinn(rows, lights, k) if blinn else _point_phong(rows, lights, k)
                 if uniform:
-                    _add_light_uniform(found[0], k, w_ambient, w_diffuse, w_specular, rows)
+                    m = found[0]
+                    _add_light_uniform(w_ambient[m, k, 0], w_ambient[m, k, 1], w_ambient[m, k, 2],
+                                       w_diffuse[m, k, 0], w_diffuse[m, k, 1], w_diffuse[m, k, 2],
+                                       w_specular[m, k, 0], w_specular[m, k, 1], w_specular[m, k, 2], rows)
                 else:
                     _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
             non_finite += _finish(count, rows, clamp, separate, write_aovs)
