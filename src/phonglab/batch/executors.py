@@ -102,9 +102,10 @@ def render_group(group: Group) -> list[dict[str, Any]]:
         Per job: ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
         ``traceback`` (when failed; a failed trace fails every job of the group, a failed shading every job of
         its render key), ``warnings``, ``timings`` (seconds: ``scene``, ``trace`` for the job that traced,
-        ``shade`` for each job that shaded, ``encode``), ``reused_trace`` and ``reused_render`` (the names of the
-        jobs whose trace and whose render it reused, for the others), ``worker`` (host and process id) and
-        ``phonglab_version``.
+        ``shade`` for each job that shaded, ``encode`` from the start of its EXR until its PNG was made and
+        collected: the PNGs are made while the later jobs render), ``reused_trace`` and ``reused_render`` (the
+        names of the jobs whose trace and whose render it reused, for the others), ``worker`` (host and process
+        id) and ``phonglab_version``.
     """
     return list(_group_results(group))
 
@@ -225,9 +226,12 @@ def _start_job(job: Job, shared: _Shared, worker: dict[str, Any], warned: _JobWa
 
 
 class _Started:
-    """A started job: its result so far and its files, the PNG still on its way (None where the job failed)."""
+    """A started job: its result so far and its files, the PNG still on its way (None where the job failed).
 
-    def __init__(self, result: dict[str, Any], files: tuple[bytes, Future[bytes]] | None) -> None:
+    ``files`` also holds when its encoding started (`time.perf_counter`): `finish` times it as ``encode``.
+    """
+
+    def __init__(self, result: dict[str, Any], files: tuple[bytes, Future[bytes], float] | None) -> None:
         self.result = result
         self.files = files
 
@@ -238,9 +242,10 @@ class _Started:
     def finish(self) -> dict[str, Any]:
         """The job's result, once its PNG is made (``files`` when it succeeded)."""
         if self.files is not None:
-            exr, png = self.files
+            exr, png, start = self.files
             try:
                 self.result.update(files=dict(zip(OUTPUT_KINDS, (exr, png.result()), strict=True)), status="ok")
+                self.result["timings"]["encode"] = time.perf_counter() - start
             except Exception as error:
                 _failed(self.result, error)
         return self.result
@@ -251,11 +256,10 @@ def _failed(result: dict[str, Any], error: Exception) -> None:
     result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
 
 
-def _encode_files(job: Job, shared: _Shared, timings: dict[str, float]) -> tuple[bytes, Future[bytes]]:
+def _encode_files(job: Job, shared: _Shared, timings: dict[str, float]) -> tuple[bytes, Future[bytes], float]:
     """Validate ``job``, trace and shade it unless ``shared`` holds that (or its error), encode its EXR.
 
-    Returns the EXR file and the future PNG file; fills in ``timings`` (s; ``encode`` from the start of its
-    EXR until its PNG is made, once it is).
+    Returns the EXR file, the future PNG file and when the encoding started; fills in ``timings`` (s).
     """
     from ..render import shade_scene, trace_scene
 
@@ -267,9 +271,7 @@ def _encode_files(job: Job, shared: _Shared, timings: dict[str, float]) -> tuple
     rendered = shared.get(job.render_key, lambda: shade_scene(scene, traced, aovs=job.aovs), timings,
                           "shade")
     start = time.perf_counter()
-    exr, png = shared.encoder.submit(scene, rendered)
-    png.add_done_callback(lambda _: timings.__setitem__("encode", time.perf_counter() - start))
-    return exr, png
+    return (*shared.encoder.submit(scene, rendered), start)
 
 
 # ---------------------------------------------------------------------------------------------------------
