@@ -118,9 +118,9 @@ def encode_outputs(scene: Scene, result: RenderResult) -> tuple[bytes, bytes]:
 class OutputEncoder:
     """Encodes renders' files as `encode_outputs` does: the EXR in the calling thread, the PNG on the encoder's own.
 
-    `submit` returns once the EXR is encoded, the PNG still being made on one of the encoder's ``threads``, so
-    that the caller can go on (shade the next render, encode the next EXR) meanwhile; a PNG's thread runs in
-    the caller's `contextvars` context of the moment it was submitted.
+    `submit` returns once the EXR is encoded, the PNG still being made on the encoder's thread (one PNG after
+    another), so that the caller can go on (shade the next render, encode the next EXR) meanwhile; a PNG is
+    made in the caller's `contextvars` context of the moment it was submitted.
 
     Outputs of one render (the same `RenderResult`) whose float EXRs would differ in nothing but string
     attribute values of the same length (the ``phonglab:scene_sha256`` of an exposure sweep, say) get the EXR
@@ -133,10 +133,10 @@ class OutputEncoder:
     A context manager: leaving it waits for the PNGs submitted.
     """
 
-    def __init__(self, threads: int = 1) -> None:
+    def __init__(self) -> None:
         self._encoded: list[tuple[RenderResult, dict[str, Any], bytes]] = []
         self._pictures: dict[int, tuple[RenderResult, NDArray[np.float32]]] = {}
-        self._threads = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="phonglab-png")
+        self._threads = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png")
 
     def __enter__(self) -> OutputEncoder:
         return self
@@ -161,9 +161,9 @@ class OutputEncoder:
         return exr, encoder.png
 
     def _picture(self, result: RenderResult) -> NDArray[np.float32]:
-        """``result.over_background()``, made once per render (on the PNG threads)."""
+        """``result.over_background()``, made once per render (on the PNG thread)."""
         kept = self._pictures.get(id(result))
-        if kept is None:  # two threads may both make it: the same picture
+        if kept is None:
             picture = result.over_background()
             picture.setflags(write=False)  # shown again for the render's other outputs
             kept = self._pictures[id(result)] = (result, picture)
