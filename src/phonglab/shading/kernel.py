@@ -85,8 +85,10 @@ normal is zero, is shaded black."""
 _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 """LLVM fast-math flags of the kernel (no ``nnan``/``ninf``: non-finite samples are detected, not assumed away)."""
 
-_BLOCK = 128
-"""Samples per block: the per-component rows of a block stay in the L1 cache."""
+_BLOCK = 256
+"""Samples per block: the block's scratch (`_ROWS` rows, 25 KiB in float32) stays in the L1 cache, and the calls
+of its parts (several per light, each passing its arrays as many arguments) cost little beside their loops
+(128 samples took about 7 % longer)."""
 
 _TERMS = 4
 """Rows of terms per channel: emission, ambient, diffuse, specular (`AOV_NAMES` order)."""
@@ -270,8 +272,9 @@ def _interleave(rows: np.ndarray, row: int | np.int64, base: int, count: int,
 _LINE = 16
 """float32 values per cache line (64 bytes): the step of `_prefetch_block` (float64 takes every other line)."""
 
-_AHEAD = 2
-"""Blocks between the one `_prefetch_block` asks for and the one being shaded."""
+_AHEAD = 1
+"""Blocks between the one `_prefetch_block` asks for and the one being shaded (2 took about 5 % longer: the lines
+asked for so early leave the L1 cache again before their use)."""
 
 
 @numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
