@@ -12,8 +12,9 @@ files at the same paths.
 
 Renders are deterministic and the files carry no time stamps, so the bytes do not depend on the number of
 workers, their threads or the order the jobs finish in, nor on whether a job's trace or render was shared
-(``render`` is ``shade_scene(trace_scene(...))``). Every
-executor yields ``(job, result)`` pairs as groups finish, where ``result`` is what `render_job` returns.
+(``render`` is ``shade_scene(trace_scene(...))``), nor on whether an EXR was compressed for the job or made from
+one of its render's other jobs (`phonglab.output.OutputEncoder`). Every executor yields ``(job, result)`` pairs
+as groups finish (this process: as jobs finish), where ``result`` is what `render_job` returns.
 """
 
 from __future__ import annotations
