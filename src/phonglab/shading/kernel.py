@@ -356,11 +356,12 @@ def _load_block(
 
 
 @_jit
-def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, global_ambient: np.ndarray,
+def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, global_ambient: np.ndarray, sums: int,
                  rows: np.ndarray) -> int:  # pragma: no cover (numba)
     """Find the block's distinct material rows (into ``found``) and start its terms; return how many there are.
 
-    The emission and global ambient rows are set to each sample's material's, the diffuse and specular ones to 0.
+    The emission and global ambient rows are set to each sample's material's, the diffuse and specular ones that
+    `_add_light` keeps for ``sums`` to 0 (the others are never read).
     """
     prefer_vector_width(512)
     no_inline()
@@ -377,7 +378,8 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
             found[distinct] = mat[j]
             distinct += 1
     zero = like(rows[0], 0)
-    for r in range(_TERM + 6 * _BLOCK, _ROWS * _BLOCK):  # every sample's emission and ambient are set below
+    kept = _TERM + (6 if sums == 3 else 9 if sums == 2 else 12) * _BLOCK  # the first row of terms kept apart
+    for r in range(kept, _ROWS * _BLOCK):  # every sample's emission and ambient are set below
         rows[r] = zero
     for q in range(distinct):
         m = found[q]
@@ -399,7 +401,7 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
 
     ``sums`` says how many of them are kept apart: 3 (ambient, diffuse, specular: for AOVs), 2 (ambient plus
     diffuse, specular: for a separately clamped specular term) or 1 (all three in the ambient rows, the others
-    staying 0). Fewer sums, fewer rows read and written per sample. (A block of one material with one sum
+    unused). Fewer sums, fewer rows read and written per sample. (A block of one material with one sum
     takes `_add_light_uniform`.)
     """
     prefer_vector_width(512)
@@ -454,8 +456,11 @@ def _clamp01(x: float) -> float:
 
 
 @_jit
-def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aovs: bool) -> float:  # pragma: no cover
+def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aovs: bool,
+            sums: int) -> float:  # pragma: no cover (numba)
     """Sum the block's terms into its radiance, in the `_GA` rows (R, G, B: a light's factors are done with).
+
+    The diffuse and specular rows count where `_add_light` keeps them for ``sums``, as 0 elsewhere.
 
     Returns how many of the first ``count`` samples' values are not finite (or have a term that is not, with
     ``write_aovs``).
@@ -468,7 +473,8 @@ def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aov
         re, ra = _TERM + c * _BLOCK, _TERM + (3 + c) * _BLOCK
         rd, rs = _TERM + (6 + c) * _BLOCK, _TERM + (9 + c) * _BLOCK
         for j in range(_BLOCK):
-            e, a, d, s = rows[re + j], rows[ra + j], rows[rd + j], rows[rs + j]
+            e, a = rows[re + j], rows[ra + j]
+            d, s = select(sums == 3, rows[rd + j], zero), select(sums >= 2, rows[rs + j], zero)
             lit = e + a + d
             total = lit + s
             radiance = select(clamp, select(separate, _clamp01(_clamp01(lit) + _clamp01(s)), _clamp01(total)),
@@ -518,7 +524,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
             _deinterleave(points, normals, start, count, rows)
             refused += _load_block(start, count, material_ids, front_facing, shininess, eye, view, limits, n_front,
                                    local_viewer, two_sided, rows, mat)
-            distinct = _start_block(mat, found, emission, global_ambient, rows)
+            distinct = _start_block(mat, found, emission, global_ambient, sums, rows)
             uniform = distinct == 1 and sums == 1
             for k in range(lights.shape[0]):  # lights[k], a view, would cost two atomic updates of its count
                 if directional and lights[k, POSITIONAL] == 0:
@@ -537,7 +543,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
                                        w_specular[m, k, 0], w_specular[m, k, 1], w_specular[m, k, 2], rows)
                 else:
                     _add_light(mat, found, distinct, k, w_ambient, w_diffuse, w_specular, sums, rows)
-            non_finite += _finish(count, rows, clamp, separate, write_aovs)
+            non_finite += _finish(count, rows, clamp, separate, write_aovs, sums)
             _interleave(rows, np.int64(_GA), 3 * start, count, out)  # an int64, as below: one compilation
             if write_aovs:
                 for t in range(_TERMS):
