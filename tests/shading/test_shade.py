@@ -375,6 +375,24 @@ def test_front_facing_has_an_entry_per_sample(model):
     assert facing.shape == (1000,) and facing.all()
 
 
+def test_uniform_material_rows_and_flags_are_made_once_per_size():
+    # one material, one side: the kernel reads arrays of one value, shared by the calls with as many samples
+    from phonglab.shading.shade import _front_facing, _material_rows
+
+    ids = _material_rows(None, 1, (40, 25))
+    assert ids.shape == (1000,) and ids.dtype == np.int32 and not ids.any()
+    assert _material_rows(None, 1, (1000,)) is ids and _material_rows(None, 1, (999,)) is not ids
+    points, normals = np.zeros((1000, 3)), np.tile([0.0, 0.0, 1.0], (1000, 1))
+    facing = _front_facing(None, points, normals, np.zeros(3), np.array([0.0, 0, 1]), LightModel.slides(), (1000,))
+    assert facing.dtype == np.bool_ and facing.all()
+    assert _front_facing(None, points, normals, np.zeros(3), np.array([0.0, 0, 1]), LightModel.slides(),
+                         (1000,)) is facing
+    first, _ = shade(points, normals, [PointLight((0, 0, 1))], Material(), aovs=True)
+    again, _ = shade(points, normals, [PointLight((0, 0, 1))], Material(), aovs=True)
+    np.testing.assert_array_equal(first, again)
+    assert not ids.any() and facing.all()  # the shading left them as they were
+
+
 class TestValidatedBeforeTheKernel:
     """Every argument is checked before the kernel runs; finite accepted input gives finite output."""
 

@@ -11,6 +11,7 @@ imported on the first call, so importing this module stays light.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -97,13 +98,24 @@ def _front_and_back(
     return front, back
 
 
+@functools.lru_cache(maxsize=4)
+def _filled(n: int, dtype: type[np.generic], value: int) -> np.ndarray:
+    """A shared (n,) array of ``value`` that nothing writes, made once per size (rendering shades bands of one size).
+
+    The kernel's material rows or front-facing flags where every sample has the same. A fresh one per call would
+    cost its allocation and then page faults in the kernel (about 1 ms at 1080p, worse on two threads). Zeros come
+    from ``np.zeros``: pages never written all map the system's one page of zeros, which stays in the cache.
+    """
+    return np.zeros(n, dtype=dtype) if value == 0 else np.full(n, value, dtype=dtype)
+
+
 def _material_rows(material_ids: object, count: int, leading: tuple[int, ...]) -> np.ndarray:
     """(n,) int32 indices into the ``count`` front materials, from an integer array of shape ``leading``."""
     n = int(np.prod(leading, dtype=np.int64))
     if material_ids is None:
         if count > 1:
             raise InputError("required when several materials are given", key="material_ids")
-        return np.zeros(n, dtype=np.int32)
+        return _filled(n, np.int32, 0)
     ids = _as_array(material_ids, "material_ids")
     if ids.shape != leading:
         raise InputError(f"shape must be {leading}", key="material_ids", value=ids.shape)
@@ -425,7 +437,7 @@ def _front_facing(
     """
     n = points.shape[0]
     if not model.two_sided:
-        return np.ones(n, dtype=np.bool_)
+        return _filled(n, np.bool_, 1)
     if front_facing is not None:
         facing = _as_array(front_facing, "front_facing")
         if facing.shape != leading or facing.dtype != np.bool_:
