@@ -208,7 +208,7 @@ class TestOutputEncoder:
         calls = self.compressions(monkeypatch)
         with OutputEncoder() as encoder:
             submitted = [encoder.submit(the_scene, result) for the_scene in scenes]
-            assert [(exr, png.result()) for exr, png in submitted] == alone
+            assert [(exr.result(), png.result()) for exr, png in submitted] == alone
         assert len(calls) == compressed
 
     def test_another_render_or_a_provenance_string_of_another_length_is_compressed_again(self, monkeypatch):
@@ -219,5 +219,5 @@ class TestOutputEncoder:
         calls = self.compressions(monkeypatch)
         with OutputEncoder() as encoder:
             submitted = [encoder.submit(first, result), encoder.submit(longer, result), encoder.submit(first, again)]
-            assert [(exr, png.result()) for exr, png in submitted] == alone
+            assert [(exr.result(), png.result()) for exr, png in submitted] == alone
         assert len(calls) == 3

@@ -112,15 +112,15 @@ def encode_outputs(scene: Scene, result: RenderResult) -> tuple[bytes, bytes]:
     """
     with OutputEncoder() as encoder:
         exr, png = encoder.submit(scene, result)
-        return exr, png.result()
+        return exr.result(), png.result()
 
 
 class OutputEncoder:
-    """Encodes renders' files as `encode_outputs` does: the EXR in the calling thread, the PNG on the encoder's own.
+    """Encodes renders' files as `encode_outputs` does, the EXRs on one thread of the encoder, the PNGs on another.
 
-    `submit` returns once the EXR is encoded, the PNG still being made on the encoder's thread (one PNG after
-    another), so that the caller can go on (shade the next render, encode the next EXR) meanwhile; a PNG is
-    made in the caller's `contextvars` context of the moment it was submitted.
+    `submit` returns the two files' futures at once (each thread makes its files in the order submitted), so
+    that the caller can go on (shade the next render) meanwhile; both are made in the caller's `contextvars`
+    context of the moment they were submitted.
 
     Outputs of one render (the same `RenderResult`) whose float EXRs would differ in nothing but string
     attribute values of the same length (the ``phonglab:scene_sha256`` of an exposure sweep, say) get the EXR
@@ -134,31 +134,35 @@ class OutputEncoder:
     """
 
     def __init__(self) -> None:
-        self._encoded: list[tuple[RenderResult, dict[str, Any], bytes]] = []
-        self._pictures: dict[int, tuple[RenderResult, NDArray[np.float32]]] = {}
-        self._threads = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png")
+        self._encoded: list[tuple[RenderResult, dict[str, Any], bytes]] = []  # on the EXR thread
+        self._pictures: dict[int, tuple[RenderResult, NDArray[np.float32]]] = {}  # on the PNG thread
+        self._exr_thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-exr")
+        self._png_thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png")
 
     def __enter__(self) -> OutputEncoder:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
                  trace: TracebackType | None) -> None:
-        self._threads.shutdown(wait=True)
+        self._exr_thread.shutdown(wait=True)
+        self._png_thread.shutdown(wait=True)
 
-    def submit(self, scene: Scene, result: RenderResult) -> tuple[bytes, Future[bytes]]:
-        """The EXR file of ``result`` (a render of ``scene``) and the future PNG file, as `encode_outputs` makes them.
+    def submit(self, scene: Scene, result: RenderResult) -> tuple[Future[bytes], Future[bytes]]:
+        """The future EXR and PNG files of ``result`` (a render of ``scene``), as `encode_outputs` makes them.
 
         Raises
         ------
         InputError
             For an OpenColorIO display or view that is unknown, before any work (`png_tag`).
         """
-        encoder = _Encoder(scene, result, self._threads, self._picture)
+        encoder = _Encoder(scene, result, self._png_thread, self._picture)
+        return self._exr_thread.submit(contextvars.copy_context().run, self._exr, encoder), encoder.png
+
+    def _exr(self, encoder: _Encoder) -> bytes:
+        """The EXR file of ``encoder``'s render: an earlier one of the render's, its strings changed, or encoded."""
         arguments = encoder.exr_arguments()
-        exr = self._reused(result, arguments)
-        if exr is None:
-            exr = self._encoded_afresh(encoder, result, arguments)
-        return exr, encoder.png
+        reused = self._reused(encoder.result, arguments)
+        return reused if reused is not None else self._encoded_afresh(encoder, encoder.result, arguments)
 
     def _picture(self, result: RenderResult) -> NDArray[np.float32]:
         """``result.over_background()``, made once per render (on the PNG thread)."""

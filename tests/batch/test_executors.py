@@ -212,19 +212,24 @@ def test_pool_broken_between_results_and_the_next_submit_is_a_broken_generation(
 
 
 def test_each_job_records_its_own_warnings_while_the_next_jobs_render(reference, tmp_path, monkeypatch):
-    # A job's PNG is made on another thread while the next jobs shade and encode: what it warns is still its own.
+    # A job's EXR and PNG are made on other threads while the next jobs shade: what they warn is still its own.
     import warnings
 
     import phonglab.output
 
-    real = phonglab.output._display_png
+    real_png, real_arguments = phonglab.output._display_png, phonglab.output._Encoder.exr_arguments
 
     def warning_png(rgb, space, settings, attributes, tag):
         warnings.warn(f"the PNG of {settings.name}", UserWarning, stacklevel=2)
-        return real(rgb, space, settings, attributes, tag)
+        return real_png(rgb, space, settings, attributes, tag)
+
+    def warning_arguments(encoder):
+        warnings.warn(f"the EXR of {encoder.scene.output.name}", UserWarning, stacklevel=2)
+        return real_arguments(encoder)
 
     monkeypatch.setattr(phonglab.output, "_display_png", warning_png)
+    monkeypatch.setattr(phonglab.output._Encoder, "exr_arguments", warning_arguments)
     result = run(SWEEP, tmp_path, workers=0)
     assert result.exit_code == 0 and outputs(tmp_path) == reference
-    assert {name: record["warnings"] for name, record in result.records.items()} == {
-        name: [f"the PNG of {name}"] for name in NAMES}
+    assert {name: sorted(record["warnings"]) for name, record in result.records.items()} == {
+        name: [f"the EXR of {name}", f"the PNG of {name}"] for name in NAMES}

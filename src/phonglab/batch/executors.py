@@ -103,8 +103,8 @@ def render_group(group: Group) -> list[dict[str, Any]]:
         Per job: ``status`` (``"ok"`` or ``"failed"``), ``files`` (kind → bytes, when ok), ``error`` and
         ``traceback`` (when failed; a failed trace fails every job of the group, a failed shading every job of
         its render key), ``warnings``, ``timings`` (seconds: ``scene``, ``trace`` for the job that traced,
-        ``shade`` for each job that shaded, ``encode`` from the start of its EXR until its PNG was made and
-        collected: the PNGs are made while the later jobs render), ``reused_trace`` and ``reused_render`` (the
+        ``shade`` for each job that shaded, ``encode`` from the submission of its files until they were made
+        and collected: they are made while the later jobs render), ``reused_trace`` and ``reused_render`` (the
         names of the jobs whose trace and whose render it reused, for the others), ``worker`` (host and process
         id) and ``phonglab_version``.
     """
@@ -114,8 +114,8 @@ def render_group(group: Group) -> list[dict[str, Any]]:
 def _group_results(group: Group) -> Iterator[dict[str, Any]]:
     """`render_group`'s results in its order, each as soon as it and those before it are finished.
 
-    Jobs are started one after another (shaded where their render is new, their EXR encoded, their PNG
-    submitted); between two starts, the results finished by then are yielded, so the caller's code runs while
+    Jobs are started one after another (shaded where their render is new, their EXR and PNG submitted to the
+    group's encoder); between two starts, the results finished by then are yielded, so the caller's code runs while
     the group's later jobs render, under the group's render lock and its capture of warnings. The last result
     comes after the group is done.
     """
@@ -141,9 +141,9 @@ class _Shared:
     The scene of each render key's first job serves its other jobs too: only their ``[output]`` is read
     (`Job.load_scene`).
 
-    And the encoder of the group's files (`phonglab.output.OutputEncoder`: each job's PNG is made on its
-    thread while the next jobs shade and encode their EXRs, and the jobs of one render key whose EXRs differ
-    only in their provenance strings share one compression of the pixels).
+    And the encoder of the group's files (`phonglab.output.OutputEncoder`: each job's EXR and PNG are made on
+    its threads while the next jobs shade, and the jobs of one render key whose EXRs differ only in their
+    provenance strings share one compression of the pixels).
     """
 
     def __init__(self, group: Group) -> None:
@@ -180,8 +180,8 @@ _JOB_WARNINGS: contextvars.ContextVar[list[str]] = contextvars.ContextVar("phong
 class _JobWarnings:
     """Every warning of a render group, each recorded for its job (a context manager: while rendering a group).
 
-    A job's PNG is still being made on another thread while the next jobs render, so a warning goes to the
-    job of the `contextvars` context it is raised in: the one `job` sets, which the job's PNG thread runs in
+    A job's files are still being made on other threads while the next jobs render, so a warning goes to the
+    job of the `contextvars` context it is raised in: the one `job` sets, which the job's files are made in
     too (`phonglab.output.OutputEncoder`). A warning raised where no job is set (a thread of the renderer's
     pool, which works for the calling thread) goes to the job the calling thread is on.
     """
@@ -212,7 +212,7 @@ class _JobWarnings:
 
 
 def _start_job(job: Job, shared: _Shared, worker: dict[str, Any], warned: _JobWarnings) -> _Started:
-    """Start one job: trace and shade into ``shared`` what it does not hold yet, encode its EXR, submit its PNG."""
+    """Start one job: trace and shade into ``shared`` what it does not hold yet, submit its EXR and PNG."""
     result: dict[str, Any] = {"worker": worker, "phonglab_version": __version__, "warnings": [], "timings": {}}
     if job is not shared.first:
         result["reused_trace"] = shared.first.name
@@ -229,23 +229,26 @@ def _start_job(job: Job, shared: _Shared, worker: dict[str, Any], warned: _JobWa
 class _Started:
     """A started job: its result so far and its files, the PNG still on its way (None where the job failed).
 
-    ``files`` also holds when its encoding started (`time.perf_counter`): `finish` times it as ``encode``.
+    ``files``: the future EXR and PNG files and when their encoding started (`time.perf_counter`; `finish` times
+    it as ``encode``).
     """
 
-    def __init__(self, result: dict[str, Any], files: tuple[bytes, Future[bytes], float] | None) -> None:
+    def __init__(self, result: dict[str, Any],
+                 files: tuple[Future[bytes], Future[bytes], float] | None) -> None:
         self.result = result
         self.files = files
 
     def ready(self) -> bool:
         """Whether `finish` would return at once."""
-        return self.files is None or self.files[1].done()
+        return self.files is None or (self.files[0].done() and self.files[1].done())
 
     def finish(self) -> dict[str, Any]:
-        """The job's result, once its PNG is made (``files`` when it succeeded)."""
+        """The job's result, once its files are made (``files`` when it succeeded)."""
         if self.files is not None:
             exr, png, start = self.files
             try:
-                self.result.update(files=dict(zip(OUTPUT_KINDS, (exr, png.result()), strict=True)), status="ok")
+                made = (exr.result(), png.result())
+                self.result.update(files=dict(zip(OUTPUT_KINDS, made, strict=True)), status="ok")
                 self.result["timings"]["encode"] = time.perf_counter() - start
             except Exception as error:
                 _failed(self.result, error)
@@ -257,10 +260,11 @@ def _failed(result: dict[str, Any], error: Exception) -> None:
     result.update(status="failed", error=one_line(error), traceback=traceback.format_exc())
 
 
-def _encode_files(job: Job, shared: _Shared, timings: dict[str, float]) -> tuple[bytes, Future[bytes], float]:
-    """Validate ``job``, trace and shade it unless ``shared`` holds that (or its error), encode its EXR.
+def _encode_files(job: Job, shared: _Shared,
+                  timings: dict[str, float]) -> tuple[Future[bytes], Future[bytes], float]:
+    """Validate ``job``, trace and shade it unless ``shared`` holds that (or its error), submit its files.
 
-    Returns the EXR file, the future PNG file and when the encoding started; fills in ``timings`` (s).
+    Returns the future EXR and PNG files and when their encoding started; fills in ``timings`` (s).
     """
     from ..render import shade_scene, trace_scene
 
