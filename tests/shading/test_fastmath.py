@@ -4,7 +4,7 @@ import numba
 import numpy as np
 import pytest
 
-from phonglab.shading._fastmath import power, prefetch, select
+from phonglab.shading._fastmath import power, prefetch_lines, select
 
 
 @numba.njit
@@ -25,12 +25,9 @@ def select_all(condition, a, b):
 
 @numba.njit
 def prefetch_all(values, ids):
-    total = 0.0
-    for i in range(values.shape[0]):
-        prefetch(values, i + 16)  # past the end too: a prefetch never faults
-        prefetch(ids, i)
-        total += values[i]
-    return total
+    prefetch_lines(values, 0, 64)  # past the end too: a prefetch never faults
+    prefetch_lines(ids, 2, 1)
+    return values.sum()
 
 
 class TestPower:

@@ -4,8 +4,8 @@
 polynomials on the IEEE-754 fields (read and written with 32-bit integer intrinsics), so the loops that call
 it vectorise once LLVM inlines it; its relative error is within a few float32 ulps of ``x ** y`` (measured in
 tests/shading/test_fastmath.py). In float64 it is ``x ** y``. `select` is a branch-free choice,
-`prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled, `prefetch` asks the
-CPU to load a cache line ahead of its use.
+`prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled, `prefetch_lines` asks
+the CPU to load cache lines ahead of their use.
 
 These functions are compiled into `phonglab.shading.kernel.shade_kernel`, whose numba cache is keyed on
 ``kernel.py`` alone: after editing this file in a source checkout, touch ``kernel.py`` (or clear its
@@ -25,7 +25,7 @@ from numba.core.typing.templates import Signature
 from numba.extending import intrinsic, overload
 from numba.np import numpy_support
 
-__all__ = ["like", "no_inline", "power", "prefer_vector_width", "prefetch", "select"]
+__all__ = ["like", "no_inline", "power", "prefer_vector_width", "prefetch", "prefetch_lines", "select"]
 
 _LN2 = 0.6931471805599453
 _SQRT2 = 1.4142135623730951
@@ -170,6 +170,16 @@ select = cast(_Select, intrinsic(_select_intrinsic))
 prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
 no_inline = cast(Callable[[], None], intrinsic(_no_inline_intrinsic))
 prefetch = cast(Callable[[np.ndarray, int], None], intrinsic(_prefetch_intrinsic))
+
+_CACHE_LINE = 64
+"""Bytes per cache line (x86-64, AArch64)."""
+
+
+@numba.njit(inline="always", error_model="numpy")
+def prefetch_lines(array: np.ndarray, start: int, count: int) -> None:  # pragma: no cover (numba)
+    """`prefetch` the cache lines of ``array[start : start + count]`` (a 1-d C-contiguous array)."""
+    for i in range(start, start + count, _CACHE_LINE // array.itemsize):
+        prefetch(array, i)
 
 
 @numba.njit(inline="always", fastmath={"nsz", "arcp", "contract"}, error_model="numpy")

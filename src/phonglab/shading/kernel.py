@@ -25,8 +25,8 @@ which is copied out (with the AOVs). Every loop over samples has no branches and
 a block's rows have a compile-time trip count (a last, partial block is padded), so LLVM compiles no
 remainder loops for them. The parts get the scratch and the light table whole, with offsets and indices, not
 views of them (numba would update a view's reference count, an atomic instruction on a count the threads
-share, at every call), and the kernel asks for the lines of the block after next ahead of time
-(`_prefetch_block`): a block is read from memory once, its light loops take longer than the load.
+share, at every call), and the kernel asks for the next block's cache lines ahead of time (`_AHEAD`). A block
+of one material without AOVs adds each light's terms in one loop without selects (`_add_light_uniform`).
 
 **Compile time.** Each part is a function of its own, compiled once per process and signature, with no Python
 or C entry point (`_PART`), and marked ``noinline`` (`no_inline`): numba links a callee's code into its
@@ -61,7 +61,7 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 
-from ._fastmath import like, no_inline, power, prefer_vector_width, prefetch, select
+from ._fastmath import like, no_inline, power, prefer_vector_width, prefetch_lines, select
 from ._threads import map_ranges
 from .weights import COS_CUTOFF, EXPONENT, HAS_SPOT, KC, KL, KQ, POSITIONAL, SX, SY, SZ, X, Y, Z, coordinate_limit
 
@@ -86,9 +86,8 @@ _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 """LLVM fast-math flags of the kernel (no ``nnan``/``ninf``: non-finite samples are detected, not assumed away)."""
 
 _BLOCK = 256
-"""Samples per block: the block's scratch (`_ROWS` rows, 25 KiB in float32) stays in the L1 cache, and the calls
-of its parts (several per light, each passing its arrays as many arguments) cost little beside their loops
-(128 samples took about 7 % longer)."""
+"""Samples per block: the scratch (`_ROWS` rows, 25 KiB in float32) stays in the L1 cache, and the calls of the
+parts (each array passed as about ten arguments) cost little beside their loops (128 took about 7 % longer)."""
 
 _TERMS = 4
 """Rows of terms per channel: emission, ambient, diffuse, specular (`AOV_NAMES` order)."""
@@ -241,8 +240,7 @@ def _deinterleave(points: np.ndarray, normals: np.ndarray, start: int, count: in
                   rows: np.ndarray) -> None:  # pragma: no cover (numba)
     """Copy samples [start, start + count) of the flat (3n,) points and normals into their x, y, z rows.
 
-    The rest of the block repeats the last sample. (Offsets into the rows, not views of them: a view is an
-    array of its own, whose reference count numba would update on every call, with atomic instructions.)
+    The rest of the block repeats the last sample. (Offsets into the rows, not views: see **Design**.)
     """
     prefer_vector_width(512)
     no_inline()
@@ -269,31 +267,10 @@ def _interleave(rows: np.ndarray, row: int | np.int64, base: int, count: int,
         flat[k], flat[k + _U1], flat[k + _U2] = rows[x + np.uint64(j)], rows[y + np.uint64(j)], rows[z + np.uint64(j)]
 
 
-_LINE = 16
-"""float32 values per cache line (64 bytes): the step of `_prefetch_block` (float64 takes every other line)."""
-
 _AHEAD = 1
-"""Blocks between the one `_prefetch_block` asks for and the one being shaded (2 took about 5 % longer: the lines
-asked for so early leave the L1 cache again before their use)."""
-
-
-@numba.njit(inline="always", fastmath=_FASTMATH, error_model="numpy")
-def _prefetch_block(start: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
-                    front_facing: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover (numba)
-    """Ask the CPU to load the cache lines of the block of samples from ``start`` on (none past the arrays).
-
-    A block's samples are read once and its light loops run far longer than a load from memory, which the
-    CPU's own prefetchers do not start early enough: asked `_AHEAD` blocks ahead, the lines are in the cache
-    in time.
-    """
-    base = 3 * start
-    for i in range(0, 3 * _BLOCK, _LINE):
-        prefetch(points, base + i)
-        prefetch(normals, base + i)
-        prefetch(out, base + i)
-    for i in range(0, _BLOCK, _LINE):
-        prefetch(material_ids, start + i)
-    prefetch(front_facing, start)
+"""Blocks ahead of the one being shaded whose cache lines the kernel asks for (`prefetch_lines`): a block's
+samples are read once, and the CPU's prefetchers start too late for loops that take far longer than the load
+(2 blocks ahead took about 5 % longer: the lines leave the L1 cache again before their use)."""
 
 
 @_jit
@@ -302,17 +279,14 @@ def _load_block(
     eye: np.ndarray, view: np.ndarray, limits: np.ndarray, n_front: int, local_viewer: bool, two_sided: bool,
     rows: np.ndarray, mat: np.ndarray,
 ) -> float:  # pragma: no cover (numba)
-    """Complete the rows of samples [start, start + count), whose points and normals are in them; count refusals.
+    """Complete the rows of samples [start, start + count), whose points and normals `_deinterleave` copied.
 
-    The points and normals are those `_deinterleave` copied (the rest of the block repeating the last sample).
     Writes positions (NaN for the rest of the block), unit (and for back faces flipped) normals, the unit
     vector to the viewer, the material rows (``mat``, a back face's counted from ``n_front``) and σ. A sample
     that is not finite or has a zero normal is shaded black (its normal and position written as 0). Returns
     how many of the ``count`` samples lie outside ``limits`` (coordinate limit, then the range of the normals'
-    squared length).
-
-    It calls no other part: numba updates the reference counts of a function's arrays on entry and exit
-    where it calls one (atomic instructions, on counts the threads share).
+    squared length). It calls no other part: numba updates the reference counts of the arrays of a function
+    that calls one, on entry and exit (atomic instructions, on counts the threads share).
     """
     prefer_vector_width(512)
     no_inline()
@@ -520,7 +494,12 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
         for b in range(first, last):
             start = b * _BLOCK
             count = min(_BLOCK, n_samples - start)
-            _prefetch_block(start + _AHEAD * _BLOCK, points, normals, material_ids, front_facing, out)
+            ahead = start + _AHEAD * _BLOCK
+            prefetch_lines(points, 3 * ahead, 3 * _BLOCK)
+            prefetch_lines(normals, 3 * ahead, 3 * _BLOCK)
+            prefetch_lines(out, 3 * ahead, 3 * _BLOCK)
+            prefetch_lines(material_ids, ahead, _BLOCK)
+            prefetch_lines(front_facing, ahead, _BLOCK)
             _deinterleave(points, normals, start, count, rows)
             refused += _load_block(start, count, material_ids, front_facing, shininess, eye, view, limits, n_front,
                                    local_viewer, two_sided, rows, mat)
