@@ -122,6 +122,9 @@ at run time whether they alias (it gives up on a loop that needs more than eight
 a block's rows run over all `_BLOCK` columns, a compile-time trip count (a last, partial block is padded), so
 that LLVM compiles no remainder loops."""
 
+_ZEROS = _TERM + 6 * _BLOCK
+"""The zeros `_finish` reads for the terms `_add_light` does not keep apart (the red diffuse row, always 0)."""
+
 
 @_jit
 def _lit_terms(scale: float, nx: float, ny: float, nz: float, dx: float, dy: float, dz: float,
@@ -335,7 +338,7 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
     """Find the block's distinct material rows (into ``found``) and start its terms; return how many there are.
 
     The emission and global ambient rows are set to each sample's material's, the diffuse and specular ones that
-    `_add_light` keeps for ``sums`` to 0 (the others are never read).
+    `_add_light` keeps for ``sums`` to 0, and the `_ZEROS` row (the others are never read).
     """
     prefer_vector_width(512)
     no_inline()
@@ -352,8 +355,10 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
             found[distinct] = mat[j]
             distinct += 1
     zero = like(rows[0], 0)
-    kept = _TERM + (6 if sums == 3 else 9 if sums == 2 else 12) * _BLOCK  # the first row of terms kept apart
-    for r in range(kept, _ROWS * _BLOCK):  # every sample's emission and ambient are set below
+    for r in range(_ZEROS, _ZEROS + _BLOCK):  # every sample's emission and ambient are set below
+        rows[r] = zero
+    kept = _TERM + (7 if sums == 3 else 9 if sums == 2 else 12) * _BLOCK  # the other rows of terms kept apart
+    for r in range(kept, _ROWS * _BLOCK):
         rows[r] = zero
     for q in range(distinct):
         m = found[q]
@@ -407,10 +412,9 @@ def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambi
 @_jit
 def _add_light_uniform(wa0: float, wa1: float, wa2: float, wd0: float, wd1: float, wd2: float, ws0: float,
                        ws1: float, ws2: float, rows: np.ndarray) -> None:  # pragma: no cover (numba)
-    """`_add_light` with one sum for a block of one material, whose weights for the light are given (R, G, B).
+    """`_add_light` with one sum for a block of one material, given its weights for the light (R, G, B each).
 
-    One loop for the three channels and no selects: the same sums, with the factors read once. (The weights
-    come as numbers: an array argument is passed as about ten.)
+    One loop for the three channels, no selects: the same sums. (Numbers: an array is passed as about ten.)
     """
     prefer_vector_width(512)
     no_inline()
@@ -434,10 +438,9 @@ def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aov
             sums: int) -> float:  # pragma: no cover (numba)
     """Sum the block's terms into its radiance, in the `_GA` rows (R, G, B: a light's factors are done with).
 
-    The diffuse and specular rows count where `_add_light` keeps them for ``sums``, as 0 elsewhere.
-
-    Returns how many of the first ``count`` samples' values are not finite (or have a term that is not, with
-    ``write_aovs``).
+    The diffuse and specular terms are read from their rows where `_add_light` keeps them for ``sums``, from
+    `_ZEROS` elsewhere (one formula, whichever rows are kept). Returns how many of the first ``count``
+    samples' values are not finite (or have a term that is not, with ``write_aovs``).
     """
     prefer_vector_width(512)
     no_inline()
@@ -445,10 +448,10 @@ def _finish(count: int, rows: np.ndarray, clamp: bool, separate: bool, write_aov
     non_finite = zero
     for c in range(3):
         re, ra = _TERM + c * _BLOCK, _TERM + (3 + c) * _BLOCK
-        rd, rs = _TERM + (6 + c) * _BLOCK, _TERM + (9 + c) * _BLOCK
+        rd = _TERM + (6 + c) * _BLOCK if sums == 3 else _ZEROS
+        rs = _TERM + (9 + c) * _BLOCK if sums >= 2 else _ZEROS
         for j in range(_BLOCK):
-            e, a = rows[re + j], rows[ra + j]
-            d, s = select(sums == 3, rows[rd + j], zero), select(sums >= 2, rows[rs + j], zero)
+            e, a, d, s = rows[re + j], rows[ra + j], rows[rd + j], rows[rs + j]
             lit = e + a + d
             total = lit + s
             radiance = select(clamp, select(separate, _clamp01(_clamp01(lit) + _clamp01(s)), _clamp01(total)),
