@@ -24,9 +24,9 @@ without AOVs, the light terms go into fewer sums: `_add_light`); `_finish` sums 
 which is copied out (with the AOVs). Every loop over samples has no branches and vectorises; the loops over
 a block's rows have a compile-time trip count (a last, partial block is padded), so LLVM compiles no
 remainder loops for them. The parts get the scratch and the light table whole, with offsets and indices, not
-views of them (numba would update a view's reference count, an atomic instruction on a count the threads
-share, at every call), and the kernel asks for the next block's cache lines ahead of time (`_AHEAD`). A block
-of one material without AOVs adds each light's terms in one loop without selects (`_add_light_uniform`).
+views (numba updates a view's reference count, an atomic instruction on a count the threads share, and those
+of the arrays of a part that calls another), and the kernel asks for the next block's lines (`_AHEAD`). A
+block of one material without AOVs adds each light's terms in one loop without selects (`_add_light_uniform`).
 
 **Compile time.** Each part is a function of its own, compiled once per process and signature, with no Python
 or C entry point (`_PART`), and marked ``noinline`` (`no_inline`): numba links a callee's code into its
@@ -241,10 +241,7 @@ _spot_phong, _spot_blinn = _positional_loop(False, True), _positional_loop(True,
 @_jit
 def _deinterleave(points: np.ndarray, normals: np.ndarray, start: int, count: int,
                   rows: np.ndarray) -> None:  # pragma: no cover (numba)
-    """Copy samples [start, start + count) of the flat (3n,) points and normals into their x, y, z rows.
-
-    The rest of the block repeats the last sample. (Offsets into the rows, not views: see **Design**.)
-    """
+    """Copy samples [start, start + count) of the flat (3n,) points and normals into their rows, then pad."""
     prefer_vector_width(512)
     no_inline()
     base = _U3 * np.uint64(start)
@@ -271,9 +268,20 @@ def _interleave(rows: np.ndarray, row: int | np.int64, base: int, count: int,
 
 
 _AHEAD = 1
-"""Blocks ahead of the one being shaded whose cache lines the kernel asks for (`prefetch_lines`): a block's
-samples are read once, and the CPU's prefetchers start too late for loops that take far longer than the load
-(2 blocks ahead took about 5 % longer: the lines leave the L1 cache again before their use)."""
+"""Blocks ahead of the one being shaded whose cache lines the kernel asks for: the CPU's prefetchers start too
+late for loops that take far longer than the load (2 took about 5 % longer: the lines leave the L1 cache)."""
+
+
+@_jit
+def _prefetch_block(start: int, points: np.ndarray, normals: np.ndarray, material_ids: np.ndarray,
+                    front_facing: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover (numba)
+    """Ask for the cache lines of the block from sample ``start`` on (`_AHEAD`); compiles faster as a part."""
+    no_inline()
+    prefetch_lines(points, 3 * start, 3 * _BLOCK)
+    prefetch_lines(normals, 3 * start, 3 * _BLOCK)
+    prefetch_lines(out, 3 * start, 3 * _BLOCK)
+    prefetch_lines(material_ids, start, _BLOCK)
+    prefetch_lines(front_facing, start, _BLOCK)
 
 
 @_jit
@@ -288,8 +296,7 @@ def _load_block(
     vector to the viewer, the material rows (``mat``, a back face's counted from ``n_front``) and σ. A sample
     that is not finite or has a zero normal is shaded black (its normal and position written as 0). Returns
     how many of the ``count`` samples lie outside ``limits`` (coordinate limit, then the range of the normals'
-    squared length). It calls no other part: numba updates the reference counts of the arrays of a function
-    that calls one, on entry and exit (atomic instructions, on counts the threads share).
+    squared length). It calls no other part (see **Design**).
     """
     prefer_vector_width(512)
     no_inline()
@@ -337,8 +344,7 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
                  rows: np.ndarray) -> int:  # pragma: no cover (numba)
     """Find the block's distinct material rows (into ``found``) and start its terms; return how many there are.
 
-    The emission and global ambient rows are set to each sample's material's, the diffuse and specular ones that
-    `_add_light` keeps for ``sums`` to 0, and the `_ZEROS` row (the others are never read).
+    Sets the emission and ambient rows to each sample's material's, `_ZEROS` and the rows kept for ``sums`` to 0.
     """
     prefer_vector_width(512)
     no_inline()
@@ -373,9 +379,8 @@ def _start_block(mat: np.ndarray, found: np.ndarray, emission: np.ndarray, globa
 
 
 @_jit
-def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambient: np.ndarray,
-               w_diffuse: np.ndarray, w_specular: np.ndarray, sums: int,
-               rows: np.ndarray) -> None:  # pragma: no cover (numba)
+def _add_light(mat: np.ndarray, found: np.ndarray, distinct: int, k: int, w_ambient: np.ndarray, w_diffuse: np.ndarray,
+               w_specular: np.ndarray, sums: int, rows: np.ndarray) -> None:  # pragma: no cover (numba)
     """Add light ``k``'s factors (the `_GA` rows), times each material's weights, to the rows of terms.
 
     ``sums`` says how many of them are kept apart: 3 (ambient, diffuse, specular: for AOVs), 2 (ambient plus
@@ -497,12 +502,7 @@ def _build(blinn: bool, directional: bool, point: bool, spot: bool) -> Callable[
         for b in range(first, last):
             start = b * _BLOCK
             count = min(_BLOCK, n_samples - start)
-            ahead = start + _AHEAD * _BLOCK
-            prefetch_lines(points, 3 * ahead, 3 * _BLOCK)
-            prefetch_lines(normals, 3 * ahead, 3 * _BLOCK)
-            prefetch_lines(out, 3 * ahead, 3 * _BLOCK)
-            prefetch_lines(material_ids, ahead, _BLOCK)
-            prefetch_lines(front_facing, ahead, _BLOCK)
+            _prefetch_block(start + _AHEAD * _BLOCK, points, normals, material_ids, front_facing, out)
             _deinterleave(points, normals, start, count, rows)
             refused += _load_block(start, count, material_ids, front_facing, shininess, eye, view, limits, n_front,
                                    local_viewer, two_sided, rows, mat)
