@@ -9,7 +9,7 @@ import pytest
 import phonglab.errors
 from helpers.batch_sweep import SWEEP, TINY, write_toml
 from phonglab.batch import JobsError, load_jobs
-from phonglab.batch.jobs import sanitise
+from phonglab.batch.names import sanitise
 from phonglab.errors import NO_VALUE, InputError
 
 

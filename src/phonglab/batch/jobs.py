@@ -53,17 +53,17 @@ import itertools
 import json
 import math
 import os
-import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from .._lookup import suggest
-from .._validate import PLAIN_NAME, as_flag
+from .._validate import as_flag
 from ..errors import NO_VALUE, InputError, JobsError
 from ..io.toml import read_toml
-from .keys import flatten_keys, format_key, lookup_key, parse_key
+from .keys import flatten_keys, format_key, parse_key
+from .names import DEFAULT_TEMPLATE, Template, job_name, parse_template, sanitise
 
 if TYPE_CHECKING:  # the scene loader loads with the first job
     from ..scene import Scene
@@ -72,13 +72,8 @@ __all__ = ["MAX_JOBS", "Job", "JobsError", "canonical_json", "load_jobs", "sanit
 
 _TOP_KEYS = ("scenes", "name", "aovs", "set", "grid", "zip", "jobs")
 _ENTRY_KEYS = ("scene", "name", "set", "sweep")
-_DEFAULT_TEMPLATE = "{scene}-{index}"
-_SPECIAL_FIELDS = ("scene", "index")
-_UNSAFE_RUN = re.compile(r"[^A-Za-z0-9._-]+")
 _SHADING_TABLES, _OBJECT_MATERIAL_KEYS = ("output", "materials", "lights"), ("material", "back_material")
 _TRACED_RENDER_KEYS = ("width", "height", "samples")  # what Job.trace_key keeps of [render]
-_MAX_NAME = 200
-"""The longest job name, in characters."""
 _SCENES_KEPT = 16
 """Validated scenes `load_jobs` keeps for the jobs after them (one of the default scene is about 160 kB)."""
 MAX_JOBS = 100_000
@@ -200,23 +195,12 @@ class _SceneFile:
 
 
 @dataclasses.dataclass(frozen=True)
-class _Template:
-    """A parsed name template and the key that gives it.
-
-    ``parts`` are literal text and fields: ``("special", "scene" | "index")`` or ``("key", path)``.
-    """
-
-    parts: tuple[Any, ...]
-    where: str
-
-
-@dataclasses.dataclass(frozen=True)
 class _Base:
     """A scene and the overrides of one ``scenes`` or ``[[jobs]]`` entry, before the sweep."""
 
     scene: _SceneFile
     overrides: tuple[_Change, ...]
-    template: _Template
+    template: Template
     swept: bool
 
 
@@ -429,101 +413,11 @@ def _sweep_points(reader: _Reader, grid, zipped) -> list[list[_Change]]:
 # Name templates
 
 
-def _parse_template(reader: _Reader, text: Any, where: str) -> _Template:
-    """Split a name template into literal text and fields."""
-    if not isinstance(text, str) or not text:
-        raise reader.error(where, "expected a name template such as \"{scene}-{index}\"", text)
-    parts: list[Any] = []
-    rest = text
-    while rest:
-        literal, brace, rest = rest.partition("{")
-        if "}" in literal:
-            raise reader.error(where, "unbalanced '}' in the name template", text)
-        _check_literal(reader, literal, text, where)
-        if literal:
-            parts.append(literal)
-        if not brace:
-            break
-        field, closing, rest = rest.partition("}")
-        if not closing or "{" in field:
-            raise reader.error(where, "unbalanced '{' in the name template", text)
-        field = field.strip()
-        parts.append(("special", field) if field in _SPECIAL_FIELDS else ("key", reader.key(field, where)))
-    return _Template(tuple(parts), where)
-
-
-def _check_literal(reader: _Reader, literal: str, template: str, where: str) -> None:
-    if "/" in literal or "\\" in literal or ".." in literal or literal.startswith("~"):
-        raise reader.error(where, "the name template would leave OUTDIR (no '/', '\\' or '..')", template)
-    bad = _UNSAFE_RUN.search(literal)
-    if bad:
-        raise reader.error(where, f"the name template has {bad.group(0)!r}: use letters, digits, '.', '_', '-' "
-                           "and {placeholders}", template)
-
-
-def sanitise(value: Any) -> str:
-    """File-name-safe text for a value.
-
-    ``4``, ``0.5``, ``-1``, ``true``; arrays joined by ``_``; runs of characters other than letters, digits,
-    ``.``, ``_`` and ``-`` become ``_``; ``..`` becomes ``_``.
-
-    Raises
-    ------
-    InputError
-        For a value that is not a boolean, number, string or array of them (a table, a date).
-    """
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, int):
-        text = str(value)
-    elif isinstance(value, float):
-        text = str(int(value)) if value.is_integer() and abs(value) < 1e16 else repr(value)
-    elif isinstance(value, (list, tuple)):
-        text = "_".join(sanitise(v) for v in value)
-    elif isinstance(value, str):
-        text = value
-    else:
-        raise InputError(f"cannot write a {type(value).__name__} in a file name", value=value)
-    text = _UNSAFE_RUN.sub("_", text)
-    while ".." in text:
-        text = text.replace("..", "_")
-    return text
-
-
-def _field_text(reader: _Reader, base: _Base, part: tuple[str, Any], doc: dict[str, Any], index: int,
-                width: int) -> str:
-    """The text one template field stands for in job ``index``."""
-    if part == ("special", "scene"):
-        return sanitise(base.scene.stem)
-    if part == ("special", "index"):
-        return str(index).zfill(width)
-    field = f"{{{format_key(part[1])}}}"
-    try:
-        value = lookup_key(doc, part[1])
-    except KeyError:
-        raise reader.error(base.template.where, f"{field}: job {index} (scene {base.scene.ref!r}) has no "
-                           "such key") from None
-    try:
-        return sanitise(value)
-    except InputError as error:
-        raise reader.error(base.template.where, f"{field}: {error.reason}", error.value) from None
-
-
-def _job_name(reader: _Reader, base: _Base, doc: dict[str, Any], index: int, width: int) -> str:
-    name = "".join(part if isinstance(part, str) else _field_text(reader, base, part, doc, index, width)
-                   for part in base.template.parts)
-    if not PLAIN_NAME.fullmatch(name) or ".." in name or len(name) > _MAX_NAME:
-        raise reader.error(base.template.where, f"job {index} would be named {name!r}: a name must start "
-                           f"with a letter or digit, use only letters, digits, '.', '_', '-' and be at most "
-                           f"{_MAX_NAME} characters")
-    return name
-
-
 # ---------------------------------------------------------------------------------------------------------
 # Bases and jobs
 
 
-def _entry_base(reader: _Reader, entry: Any, where: str, common: list[_Change], template: _Template) -> _Base:
+def _entry_base(reader: _Reader, entry: Any, where: str, common: list[_Change], template: Template) -> _Base:
     """The base of one ``[[jobs]]`` entry."""
     entry = reader.table(entry, where, _ENTRY_KEYS)
     if "scene" not in entry:
@@ -531,7 +425,7 @@ def _entry_base(reader: _Reader, entry: Any, where: str, common: list[_Change], 
     scene = reader.scene(entry["scene"], f"{where}.scene")
     own = reader.overrides(entry.get("set"), f"{where}.set")
     if "name" in entry:
-        template = _parse_template(reader, entry["name"], f"{where}.name")
+        template = parse_template(reader, entry["name"], f"{where}.name")
     swept = reader.flag(entry.get("sweep", True), f"{where}.sweep")
     return _Base(scene, tuple(common + own), template, swept)
 
@@ -539,7 +433,7 @@ def _entry_base(reader: _Reader, entry: Any, where: str, common: list[_Change], 
 def _bases(reader: _Reader, data: Mapping[str, Any]) -> list[_Base]:
     """Every base of the batch: the ``scenes``, then the ``[[jobs]]`` entries."""
     common = reader.overrides(data.get("set"), "set")
-    template = _parse_template(reader, data.get("name", _DEFAULT_TEMPLATE), "name")
+    template = parse_template(reader, data.get("name", DEFAULT_TEMPLATE), "name")
     scenes = reader.array(data.get("scenes", []), "scenes", "scene files")
     entries = reader.array(data.get("jobs", []), "jobs", "tables ([[jobs]])")
     if not scenes and not entries:
@@ -560,7 +454,7 @@ def _make_job(reader: _Reader, base: _Base, point: list[_Change], index: int, wi
     changes = [*base.overrides, *point]
     for change in changes:
         _apply(reader, scene, doc, change, fixed)
-    name = _job_name(reader, base, doc, index, width)
+    name = job_name(reader, base.template, base.scene, doc, index, width)
     doc.setdefault("output", {})["name"] = name
     job_id = hashlib.sha256(canonical_json({"doc": doc, "aovs": aovs, "phonglab": __version__,
                                             "folder": scene.folder}).encode()).hexdigest()
