@@ -1,8 +1,10 @@
 """Branch-free, vectorisable x^y for the shading kernel (numba has no vector libm here), and its intrinsics.
 
 ``power(x, y)`` for x ≥ 0, y ≥ 0, with 0^0 = 1. In float32 it is 2^(y·log2 x) with log2 and 2^f from short
-polynomials on the IEEE-754 fields (read and written with 32-bit integer intrinsics), so the loops that call
-it vectorise once LLVM inlines it; its relative error is within a few float32 ulps of ``x ** y`` (measured in
+polynomials on the IEEE-754 fields (read with 32-bit integer intrinsics; 2^k applied with LLVM's ``ldexp``),
+evaluated by Estrin's scheme (the loops that call it are bound by the latency of its chain of dependent
+operations, which is half as long as Horner's), so the loops that call it vectorise once LLVM inlines it; its
+relative error is within a few float32 ulps of ``x ** y`` (measured in
 tests/shading/test_fastmath.py). In float64 it is ``x ** y``. `select` is a branch-free choice,
 `prefer_vector_width` and `no_inline` set LLVM attributes of the function being compiled, `prefetch_lines` asks
 the CPU to load cache lines ahead of their use.
@@ -14,6 +16,7 @@ These functions are compiled into `phonglab.shading.kernel.shade_kernel`, whose 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, Protocol, TypeVar, cast
 
@@ -34,6 +37,9 @@ _LOG2_SERIES = tuple(np.float32(c) for c in (
     -0.23961904450782778, 0.20457529168160854, -0.19102497952090808, 0.18631209852919658, -0.11020160181369965))
 """P(u), float32, with log2(1 + u) ≈ u·P(u) on [√½ − 1, √2 − 1]: a Chebyshev least-squares fit of degree 9, within about
 5e-8 (the rounding of float32) of log2 there."""
+
+_EXP2_SERIES = tuple(np.float32(_LN2**i / math.factorial(i)) for i in range(8))
+"""Q, float32, with 2^f ≈ Q(f) on [−½, ½]: the Taylor series of e^(f ln 2) to degree 7, within about 5e-9."""
 
 _R = TypeVar("_R")
 _S = TypeVar("_S", float, np.float32)
@@ -74,18 +80,21 @@ def _exponent_mantissa_intrinsic(typingctx: object, x: types.Type) -> _Typed | N
     return pair(types.float32), codegen
 
 
-def _two_to_intrinsic(typingctx: object, k: types.Type) -> _Typed | None:
-    """Return 2^k, float32, for a float32 k that holds an integer in [−126, 127] (written into the exponent)."""
-    if k != types.float32:
+def _scaled_intrinsic(typingctx: object, x: types.Type, k: types.Type) -> _Typed | None:
+    """Return x·2^k, float32, for a float32 k that holds an integer (LLVM's ``ldexp``: AVX-512's ``vscalefps``).
+
+    Exact where x·2^k is a normal number.
+    """
+    if x != types.float32 or k != types.float32:
         return None
 
     def codegen(context: Any, builder: Any, signature: Signature, args: list[Any]) -> Any:
-        biased = builder.add(builder.fptosi(args[0], context.get_value_type(types.int32)),
-                             context.get_constant(types.int32, 127))
-        return builder.bitcast(builder.shl(biased, context.get_constant(types.int32, 23)),
-                               context.get_value_type(types.float32))
+        i32 = ir.IntType(32)
+        ldexp = cgutils.get_or_insert_function(  # type: ignore[no-untyped-call]
+            builder.module, ir.FunctionType(args[0].type, [args[0].type, i32]), "llvm.ldexp.f32.i32")
+        return builder.call(ldexp, [args[0], builder.fptosi(args[1], i32)])
 
-    return types.float32(types.float32), codegen
+    return types.float32(types.float32, types.float32), codegen
 
 
 def _select_intrinsic(
@@ -165,7 +174,7 @@ def _prefetch_intrinsic(typingctx: object, array: types.Type, index: types.Type)
 # numba code sees (the builders above describe them in numba's own types).
 _exponent_mantissa = cast(Callable[[np.float32], tuple[np.float32, np.float32]],
                           intrinsic(_exponent_mantissa_intrinsic))
-_two_to = cast(Callable[[np.float32], np.float32], intrinsic(_two_to_intrinsic))
+_scaled = cast(Callable[[np.float32, np.float32], np.float32], intrinsic(_scaled_intrinsic))
 select = cast(_Select, intrinsic(_select_intrinsic))
 prefer_vector_width = cast(Callable[[int], None], intrinsic(prefer_literal=True)(_vector_width_intrinsic))
 no_inline = cast(Callable[[], None], intrinsic(_no_inline_intrinsic))
@@ -189,20 +198,22 @@ def _power_float32(x: np.float32, y: np.float32) -> np.float32:
     one = np.float32(1.0)
     e, m = _exponent_mantissa(x)  # x = m·2^e with m in [1, 2)
     high = m > np.float32(_SQRT2)
-    m = select(high, m * np.float32(0.5), m)
     e = select(high, e + one, e)
-    # log2 m = u·P(u), u = m − 1 in [√½ − 1, √2 − 1]: no division (the divider is the loops' bottleneck)
-    u = m - one
+    # log2 m = u·P(u), u = m − 1 (m/2 − 1 for m > √2) in [√½ − 1, √2 − 1], exact: no division
+    u = select(high, m * np.float32(0.5) - one, m - one)
     p0, p1, p2, p3, p4, p5, p6, p7, p8, p9 = _LOG2_SERIES
-    series = ((((((((p9 * u + p8) * u + p7) * u + p6) * u + p5) * u + p4) * u + p3) * u + p2) * u + p1) * u + p0
-    z = y * (e + u * series)
-    z = max(z, np.float32(-126.0))
-    # 2^z = 2^k · e^(f ln 2), k = round(z), |f| ≤ 1/2
-    k = np.floor(z + np.float32(0.5))
-    f = (z - k) * np.float32(_LN2)
-    p = ((((((f * np.float32(1 / 5040) + np.float32(1 / 720)) * f + np.float32(1 / 120)) * f
-             + np.float32(1 / 24)) * f + np.float32(1 / 6)) * f + np.float32(0.5)) * f + one) * f + one
-    result = p * _two_to(k)
+    u2 = u * u  # Estrin's scheme (see the module docstring)
+    u4 = u2 * u2
+    series = (((p0 + p1 * u) + (p2 + p3 * u) * u2) + ((p4 + p5 * u) + (p6 + p7 * u) * u2) * u4
+              + (p8 + p9 * u) * (u4 * u4))
+    z = (y * u) * series + y * e
+    # 2^z = 2^k · 2^f, k = round(z), |f| ≤ 1/2, 2^f from the Taylor series of e^(f ln 2)
+    k = np.rint(z)
+    f = z - k
+    q0, q1, q2, q3, q4, q5, q6, q7 = _EXP2_SERIES
+    f2 = f * f
+    p = ((q0 + q1 * f) + (q2 + q3 * f) * f2) + ((q4 + q5 * f) + (q6 + q7 * f) * f2) * (f2 * f2)
+    result = _scaled(p, k)
     result = select((x >= np.float32(1.1754944e-38)) & (z > np.float32(-126.0)), result, zero)
     return select(y > zero, result, one)
 

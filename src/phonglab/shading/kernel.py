@@ -48,7 +48,7 @@ but its own inputs, so it is the same for any split.
 Scalars are annotated ``float``: numba compiles one specialisation per dtype (float32 or float64) from the
 arrays it is given, and the annotations only serve the type checker. numba's on-disk cache is keyed on this
 file: the constants read from `weights` and the `_fastmath` functions are compiled in, so after editing those
-in a source checkout, touch this file (or clear its ``__pycache__``).
+in a source checkout, touch this file (or clear its ``__pycache__``; a commit that changes them edits it too).
 """
 
 from __future__ import annotations
