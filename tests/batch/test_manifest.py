@@ -115,14 +115,22 @@ def test_partial_manifest_line_is_repaired(reference, tmp_path):
     assert outputs(outdir) == reference
 
 
+_SLOWER_SWEEP_TOML = SWEEP_TOML.replace("render.width = 32", "render.width = 320").replace(
+    "render.height = 24", "render.height = 240").replace("render.samples = 1", "render.samples = 2")
+"""`SWEEP_TOML` at 320×240 × 4 samples: jobs of tens of milliseconds, so that a kill lands between them even
+when the machine is loaded (tiny jobs can all finish between two looks at the manifest)."""
+
+
 def test_sigkill_at_several_points_then_resume(reference, tmp_path):
     """Kill the whole batch (parent and workers) with SIGKILL after 0, 2 and 2 more finished jobs; each rerun
     resumes; the final outputs are the uninterrupted run's bytes and the manifest is consistent.
 
     Without reuse, so that the 8 jobs finish one by one (with reuse the sweep is one group: see
     `test_sigkill_while_a_shared_trace_is_shaded_then_resume`), in steps small enough that the last kill comes
-    before all 8 are done."""
-    jobs = write_toml(tmp_path / "jobs.toml", SWEEP_TOML)
+    before all 8 are done. (``reference`` warms numba's cache first, so every process runs the same kernels.)"""
+    jobs = write_toml(tmp_path / "jobs.toml", _SLOWER_SWEEP_TOML)
+    uninterrupted = tmp_path / "uninterrupted"
+    assert run(jobs, uninterrupted, workers=0, reuse=False).exit_code == 0
     outdir = tmp_path / "out"
     command = [sys.executable, "-m", "phonglab", "batch", str(jobs), "-o", str(outdir), "--workers", "2", "-q",
                "--no-reuse"]
@@ -148,7 +156,7 @@ def test_sigkill_at_several_points_then_resume(reference, tmp_path):
     assert len(done_before) < len(NAMES)
     finished = subprocess.run(command, capture_output=True, text=True, timeout=60)
     assert finished.returncode == 0, finished.stderr
-    assert outputs(outdir) == reference
+    assert outputs(outdir) == outputs(uninterrupted)
     assert_consistent(outdir, NAMES)
     last_run = max(i for i, r in enumerate(manifest(outdir)) if r["record"] == "run")
     rendered_last = {r["name"] for r in manifest(outdir)[last_run:] if r["record"] == "job"}
