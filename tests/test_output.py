@@ -179,6 +179,18 @@ def test_encode_outputs_gives_the_bytes_write_outputs_writes(tmp_path, output):
     assert encode_outputs(the_scene, result) == (exr.read_bytes(), png.read_bytes())
 
 
+def test_the_half_float_clamping_warning_names_the_output_not_a_temporary(tmp_path):
+    """write_outputs and encode_outputs write through temporary files; the warning names the EXR itself."""
+    the_scene = scene(exr={"half": True})
+    result = render(the_scene)
+    result.rgb[0, 0] = 1e6  # beyond the largest half, 65504
+    with pytest.warns(RuntimeWarning, match=r"^3 values outside the half-float range clamped to ±65504 in ") as caught:
+        write_outputs(the_scene, result, tmp_path)
+        encode_outputs(the_scene, result)
+    named = [str(w.message).rsplit(" in ", 1)[1] for w in caught if w.category is RuntimeWarning]
+    assert named == [str(tmp_path / "t.exr"), "t.exr"]
+
+
 class TestOutputEncoder:
     """Outputs of one render: each file the bytes `encode_outputs` gives it alone, the EXR pixels compressed once
     where nothing but provenance strings of the same length differ."""

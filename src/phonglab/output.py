@@ -94,7 +94,7 @@ def write_outputs(scene: Scene, result: RenderResult, outdir: str | Path) -> tup
     exr_path, png_path = output_paths(scene, Path(outdir))
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="phonglab-png") as threads:
         encoder = _Encoder(scene, result, threads)
-        written = atomic_files(exr_path.parent, {exr_path.name: encoder.write_exr,
+        written = atomic_files(exr_path.parent, {exr_path.name: lambda tmp: encoder.write_exr(tmp, shown_as=exr_path),
                                                  png_path.name: lambda tmp: write_png_bytes(tmp, encoder.png.result())})
     return written[exr_path.name], written[png_path.name]
 
@@ -184,7 +184,7 @@ class OutputEncoder:
     def _encoded_afresh(self, encoder: _Encoder, result: RenderResult, arguments: dict[str, Any]) -> bytes:
         """Encode the EXR (through a scratch file); keep a float one for reuse."""
         with scratch_file(".exr") as tmp:
-            encoder.write_exr(tmp, arguments)
+            encoder.write_exr(tmp, arguments, shown_as=f"{encoder.scene.output.name}.exr")
             data = tmp.read_bytes()
         if not arguments["half"]:
             self._encoded.append((result, arguments, data))
@@ -260,13 +260,14 @@ class _Encoder:
                 "matrices": matrices, "layers": layers, "float_layers": DATA_LAYERS,
                 "parts": settings.aov_layout == "parts"}
 
-    def write_exr(self, path: Path, arguments: Mapping[str, Any] | None = None) -> None:
+    def write_exr(self, path: Path, arguments: Mapping[str, Any] | None = None, *,
+                  shown_as: str | os.PathLike[str]) -> None:
         """Write the EXR to ``path`` (`phonglab.io.exr.write_exr` of ``arguments``, default `exr_arguments`).
 
-        OpenEXR's threads compress.
+        ``path`` stands in for the file ``shown_as`` (which a warning names). OpenEXR's threads compress.
         """
         _compress_in_parallel()
-        write_exr(path, **(arguments if arguments is not None else self.exr_arguments()))
+        write_exr(path, **(arguments if arguments is not None else self.exr_arguments()), shown_as=shown_as)
 
 
 def _compress_in_parallel() -> None:

@@ -143,6 +143,7 @@ class TestRenderCommand:
         assert main(["render", str(path), "-o", str(tmp_path), "--half"]) == 0
         err = capsys.readouterr().err
         assert "warning" in err and "65504" in err
+        assert f"clamped to ±65504 in {tmp_path / 'tiny.exr'}\n" in err  # the file written, not its temporary
         exr = OpenEXR.File(str(tmp_path / "tiny.exr"), separate_channels=True)
         assert exr.channels()["R"].pixels.dtype == np.float16
 

@@ -248,6 +248,7 @@ def write_exr(
     layers: Layers | None = None,
     float_layers: Collection[str] = (),
     parts: bool = False,
+    shown_as: str | os.PathLike[str] | None = None,
 ) -> Path:
     """Write scene-linear RGB (and optional layers) to a scanline EXR, single-part or two-part.
 
@@ -301,6 +302,9 @@ def write_exr(
         Write two parts, ``beauty`` (``R``, ``G``, ``B`` and ``A``) and
         ``aovs`` (every other layer), so a reader of the picture alone does
         not decode the layers. Both parts carry the same attributes.
+    shown_as : str or os.PathLike, optional
+        The file the warning about clamped values names, where ``path`` is a
+        temporary stand-in for it (default: ``path``).
 
     Returns
     -------
@@ -340,7 +344,7 @@ def write_exr(
         if clamped:
             warnings.warn(
                 f"{clamped} value{'s' if clamped != 1 else ''} outside the half-float "
-                f"range clamped to ±{HALF_MAX:g} in {os.fspath(path)}",
+                f"range clamped to ±{HALF_MAX:g} in {os.fspath(path if shown_as is None else shown_as)}",
                 RuntimeWarning,
                 stacklevel=2,
             )
