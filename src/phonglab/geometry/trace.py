@@ -307,18 +307,18 @@ class Tracer:
         P, N, Ng, V = (np.zeros((n, 3)) for _ in range(4))
         object_id = np.empty(n, dtype=np.int32)
         front_facing = np.zeros(n, dtype=bool)
-        if origins is None:
-            trace_packets(camera, band, None, None, self._handle, self._scratch(band), self._triangles, self._analytic,
-                   mask, None, P, N, object_id, front_facing, t, Ng, V)
-        else:  # given rays: in chunks, on as many threads as numba's
-            def chunk(first: int) -> None:
-                rays = slice(first, first + _CHUNK)
-                trace_packets(camera, band, origins[rays], directions[rays], self._handle, self._scratch(band),
-                       self._triangles, self._analytic, mask[rays], None, P[rays], N[rays], object_id[rays],
-                       front_facing[rays], t[rays], Ng[rays], V[rays])
 
+        def run(rays: slice) -> None:
+            trace_packets(camera, band, None if origins is None else origins[rays],
+                          None if directions is None else directions[rays], self._handle, self._scratch(band),
+                          self._triangles, self._analytic, mask[rays], None, P[rays], N[rays], object_id[rays],
+                          front_facing[rays], t[rays], Ng[rays], V[rays])
+
+        if origins is None:
+            run(slice(None))
+        else:  # given rays: in chunks, on as many threads as numba's
             with ThreadPoolExecutor(min(numba.get_num_threads(), -(-n // _CHUNK)) or 1) as pool:
-                list(pool.map(chunk, range(0, n, _CHUNK)))
+                list(pool.map(lambda first: run(slice(first, first + _CHUNK)), range(0, n, _CHUNK)))
         material_id, back_material_id = (np.where(mask, ids[np.maximum(object_id, 0)], -1).astype(np.int32)
                                          for ids in (self._materials, self._back_materials))
         per_ray = {"t": t, "material_id": material_id, "back_material_id": back_material_id,
