@@ -191,7 +191,9 @@ class _Band:
     """One band of rows of a `TracedScene`: its hit mask and the hit samples' geometry, as shade() reads it.
 
     ``mask`` (rows, W, S) bool; ``P``, ``N`` (k, 3) float32 world position and unit outward normal of the k hit
-    samples (in the mask's C order); ``object_id`` (k,) int32; ``front_facing`` (k,) bool.
+    samples (in the mask's C order); ``object_id`` (k,) int32; ``front_facing`` (k,) bool. ``buffer``: in
+    `render`, the band buffer these are views of (`_BandTracer.release` reuses it once the band is shaded);
+    None in a `TracedScene`, whose bands are views of its whole frame's arrays.
     """
 
     rows: slice
@@ -200,6 +202,7 @@ class _Band:
     N: np.ndarray
     object_id: np.ndarray
     front_facing: np.ndarray
+    buffer: BandHits | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -250,7 +253,8 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
         If the picture cannot fit in the memory available (`check_memory`).
     """
     check_memory(scene, aovs=aovs)
-    tracer = _BandTracer(scene, _empty_geometry(scene.render.height, scene.render.width) if aovs else {})
+    tracer = _BandTracer(scene, _empty_geometry(scene.render.height, scene.render.width) if aovs else {},
+                         whole_frame=True)
     bands = []
     with tracer, ThreadPoolExecutor(numba.get_num_threads()) as pool:  # the kernels release the GIL
         for band in pool.map(tracer.band, tracer.tops):
@@ -265,9 +269,12 @@ def trace_scene(scene: Scene, *, aovs: bool = False,
 class _BandTracer:
     """A scene's primary rays traced a band of `_TILE_ROWS` rows at a time (`band`), from any thread.
 
-    The whole frame's hit arrays are allocated once: each band writes its rays' stretch, its hits filling the
-    stretch's start, and the pages past them are never touched. A context manager: leaving it releases the
-    tracer's Embree scene.
+    With ``whole_frame`` (a `TracedScene`, which keeps every band) the whole frame's hit arrays are allocated
+    once: each band writes its rays' stretch, its hits filling the stretch's start, and the pages past them are
+    never touched. Without (`render`, which shades each band as it is traced) each band is traced into a band
+    buffer that `release` hands back once the band is shaded, for a later band: as many buffers as bands in
+    flight, whose pages are faulted in once, not the whole frame's each render. A context manager: leaving it
+    releases the tracer's Embree scene.
 
     Parameters
     ----------
@@ -275,21 +282,33 @@ class _BandTracer:
         A validated `Scene`.
     geometry
         The ``N``, ``P`` and ``Z`` layers (`_empty_geometry`) that `band` fills, or empty for none.
+    whole_frame
+        Keep every band's hits (in one set of whole-frame arrays), or reuse band buffers.
     """
 
-    def __init__(self, scene: Scene, geometry: dict[str, np.ndarray]) -> None:
+    def __init__(self, scene: Scene, geometry: dict[str, np.ndarray], *, whole_frame: bool) -> None:
         settings = scene.render
         self.camera = scene.camera
         self.width, self.height, self.n = settings.width, settings.height, settings.samples
         self.geometry = geometry
         self.tops = range(0, self.height, _TILE_ROWS)
         self.alpha = np.empty((self.height, self.width), np.float32)
-        rays = self.height * self.width * self.n * self.n
-        self._frame = BandHits(np.empty(rays, bool), self.alpha.reshape(-1), np.empty((rays, 3), np.float32),
-                               np.empty((rays, 3), np.float32), np.empty(rays, np.int32), np.empty(rays, bool))
+        self._frame = self._hits(self.height) if whole_frame else None
+        self._free: list[BandHits] = []  # band buffers released by `release`, without whole_frame
         self._tracer = Tracer(scene.objects)
         self._eye = np.asarray(scene.camera.position)
         self._view_axis = np.asarray(scene.camera.view_direction)
+
+    def _hits(self, rows: int) -> BandHits:
+        """Hit arrays for ``rows`` rows of samples (``alpha``: the whole frame's coverage, as a flat view)."""
+        rays = rows * self.width * self.n * self.n
+        return BandHits(np.empty(rays, bool), self.alpha.reshape(-1), np.empty((rays, 3), np.float32),
+                        np.empty((rays, 3), np.float32), np.empty(rays, np.int32), np.empty(rays, bool))
+
+    def release(self, band: _Band) -> None:
+        """Hand back a shaded band's buffer for a later band to reuse (nothing for a whole-frame band)."""
+        if band.buffer is not None:
+            self._free.append(band.buffer)  # list.append and list.pop are atomic: any thread may call
 
     def __enter__(self) -> _BandTracer:
         return self
@@ -299,19 +318,29 @@ class _BandTracer:
 
     def band(self, top: int) -> _Band:
         """Trace rows ``top … top + _TILE_ROWS − 1`` (fewer at the bottom): their `_Band`, views of the frame."""
-        width, per_pixel, frame = self.width, self.n * self.n, self._frame
+        width, per_pixel = self.width, self.n * self.n
         rows = slice(top, min(top + _TILE_ROWS, self.height))
         count = rows.stop - top
-        first, last = top * width * per_pixel, rows.stop * width * per_pixel
-        out = BandHits(frame.mask[first:last], frame.alpha[top * width:rows.stop * width], frame.P[first:last],
-                       frame.N[first:last], frame.object_id[first:last], frame.front_facing[first:last])
+        buffer = None
+        if self._frame is not None:
+            frame, first = self._frame, top * width * per_pixel
+        else:
+            try:
+                buffer = self._free.pop()
+            except IndexError:
+                buffer = self._hits(min(_TILE_ROWS, self.height))
+            frame, first = buffer, 0
+        last = first + count * width * per_pixel
+        out = BandHits(frame.mask[first:last], self.alpha.reshape(-1)[top * width:rows.stop * width],
+                       frame.P[first:last], frame.N[first:last], frame.object_id[first:last],
+                       frame.front_facing[first:last])
         k = self._tracer.trace_band(self.camera, width, self.height, self.n, top, count, out)
         if self.geometry:  # the geometry layers average float64 hits: traced again, as a GBuffer
             _fill_geometry(self.geometry, rows,
                            self._tracer.trace_camera(self.camera, width, self.height, self.n, top, count),
                            self._eye, self._view_axis)
         return _Band(rows, out.mask.reshape(count, width, per_pixel), out.P[:k], out.N[:k], out.object_id[:k],
-                     out.front_facing[:k])
+                     out.front_facing[:k], buffer)
 
 
 def _shade_band(scene: Scene, pairs: _MaterialPairs, band: _Band, with_terms: bool):
@@ -439,7 +468,8 @@ def render(
     """Render ``scene``: the pixels of ``shade_scene(scene, trace_scene(scene))``, made band by band.
 
     Each band of `_TILE_ROWS` rows is traced and then shaded by one thread of a pool of numba's thread count,
-    so that tracing and shading overlap and no thread waits for the whole frame's trace; the shading kernel is
+    so that tracing and shading overlap and no thread waits for the whole frame's trace; a shaded band's hit
+    buffer is traced into again by a later band, so no whole-frame hit arrays are made. The shading kernel is
     loaded (or compiled) beside the first bands' tracing (`_load_shading`).
 
     Parameters
@@ -456,7 +486,7 @@ def render(
     check_memory(scene, aovs=aovs, keep_samples=keep_samples)
     settings = scene.render
     geometry = _empty_geometry(settings.height, settings.width) if aovs else {}
-    tracer = _BandTracer(scene, geometry)
+    tracer = _BandTracer(scene, geometry, whole_frame=False)
     shader = _BandShader(scene, _empty_layers(settings.height, settings.width, geometry) if aovs else {},
                          keep_samples)
     threads = numba.get_num_threads()
@@ -470,12 +500,14 @@ def render(
                 return traced
             numba.set_num_threads(1)  # this thread shades its own band alone: the bands are the parallelism
             shader.band(traced)
+            tracer.release(traced)
             return None
 
         for top, unshaded in zip(tracer.tops, pool.map(band, tracer.tops), strict=True):
             if unshaded is not None:
                 loaded.result()
                 shader.band(unshaded)
+                tracer.release(unshaded)
             if progress is not None:
                 progress(min(top + _TILE_ROWS, settings.height), settings.height)
         loaded.result()
