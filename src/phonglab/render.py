@@ -378,6 +378,8 @@ def shade_scene(
 ) -> RenderResult:
     """Shade a `TracedScene` with ``scene``'s materials, lights, light model and background.
 
+    Its bands are shaded by a pool of numba's thread count, one band per thread at a time, as `render` does.
+
     ``render(scene)`` is ``shade_scene(scene, trace_scene(scene))``, so shading one trace with scenes that
     differ only in materials, lights, light model or background gives each the pixels it gets rendered alone.
 
@@ -407,10 +409,16 @@ def shade_scene(
         raise ValueError("shade_scene(aovs=True) needs a scene traced with trace_scene(aovs=True)")
     geometry = {name: layer.copy() for name, layer in traced.geometry.items()}  # the trace is shaded again
     shader = _BandShader(scene, _empty_layers(height, width, geometry) if aovs else {}, keep_samples)
-    for band in traced.bands:
-        shader.band(band)
-        if progress is not None:
-            progress(band.rows.stop, height)
+
+    def band(traced_band: _Band) -> _Band:
+        numba.set_num_threads(1)  # this thread shades its own band alone: the bands are the parallelism
+        shader.band(traced_band)
+        return traced_band
+
+    with ThreadPoolExecutor(numba.get_num_threads()) as pool:  # the kernels release the GIL
+        for shaded in pool.map(band, traced.bands):
+            if progress is not None:
+                progress(shaded.rows.stop, height)
     return shader.result(traced.alpha)
 
 
