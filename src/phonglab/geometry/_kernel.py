@@ -68,7 +68,7 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
     camera's rays (unit, from one origin) a sphere is not tested against a packet whose cone of directions
     misses the sphere's cone (``cones``: `trace.Tracer._cones`) by a margin: no ray of it could hit the sphere.
     """
-    floats, ints, rays, local, cones, culled, xs, ys = scratch  # local: the spheres' view of (last_x, last_y, last_z)
+    floats, ints, rays, local, cones, tested, xs, ys = scratch  # local: the spheres' view of (last_x, last_y, last_z)
     tri_planes, tri_object, tri_faces, tri_normals, tri_smooth = triangles
     spheres, sphere_object, planes, plane_object = analytic
     last_x = last_y = last_z = np.nan
@@ -87,6 +87,10 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
         row = column = sx = sy = 0
     else:
         count = origins.shape[0]
+    cull = origins is None and normalise  # a perspective camera's rays: unit, from one origin
+    spheres_tested = sphere_object.shape[0]  # a packet's rays are tested against spheres tested[:spheres_tested]
+    for q in range(spheres_tested):
+        tested[q] = q
     for start in range(0, count, _PACKET):
         size = _PACKET if count - start > _PACKET else count - start
         ax = ay = az = 0.0  # the packet's mean direction
@@ -104,10 +108,10 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                 oz = frame[2, 3] + spread_origin * plane
                 dz = spread_direction * plane - frame[2, 2]
                 if normalise:
-                    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-                    dx /= length
-                    dy /= length
-                    dz /= length
+                    inverse = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
+                    dx *= inverse
+                    dy *= inverse
+                    dz *= inverse
                 sx += 1
                 if sx == n:
                     sx = 0
@@ -141,7 +145,6 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
         if scene:
             _embree.rtc_intersect16(floats.ctypes.data, scene, floats.ctypes.data + _RAYHIT_BYTES,
                                     floats.ctypes.data + _ARGS_BYTES)
-        cull = origins is None and normalise  # a perspective camera's rays: unit, from one origin
         for i in range(size):
             ox = rays[i, 0]
             oy = rays[i, 1]
@@ -161,17 +164,20 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                 last_x = ox
                 last_y = oy
                 last_z = oz
-            if i == 0 and cull:  # the spheres no ray of the packet can hit: outside its cone by a margin
-                length = math.sqrt(ax * ax + ay * ay + az * az)
+            if i == 0 and cull:  # leave out the spheres no ray of the packet can hit: outside its cone by a margin
+                inverse = 1.0 / math.sqrt(ax * ax + ay * ay + az * az)  # the margin covers its rounding
                 cosine = 1.0
                 for r in range(size):
-                    c = (rays[r, 3] * ax + rays[r, 4] * ay + rays[r, 5] * az) / length
+                    c = (rays[r, 3] * ax + rays[r, 4] * ay + rays[r, 5] * az) * inverse
                     cosine = c if c < cosine else cosine
                 sine = math.sqrt(1.0 - cosine * cosine) if cosine < 1.0 else 0.0
+                spheres_tested = 0
                 for q in range(sphere_object.shape[0]):
-                    culled[q] = cosine > 0.0 and cones[q, 4] > 0.0 and (
-                        (ax * cones[q, 0] + ay * cones[q, 1] + az * cones[q, 2]) / length
-                        < cones[q, 3] * cosine - cones[q, 4] * sine - 1e-9)
+                    if not (cosine > 0.0 and cones[q, 4] > 0.0 and (
+                            (ax * cones[q, 0] + ay * cones[q, 1] + az * cones[q, 2]) * inverse
+                            < cones[q, 3] * cosine - cones[q, 4] * sine - 1e-9)):
+                        tested[spheres_tested] = q
+                        spheres_tested += 1
             best = np.inf
             best_object = kind = index = -1
             if scene and ints[_GEOM_ID + i] != _INVALID_ID:
@@ -185,9 +191,8 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                             + (tri_planes[index, 2] - oz) * tri_planes[index, 5]) / denom
                 else:
                     best = np.float64(floats[_TFAR + i])
-            for q in range(sphere_object.shape[0]):  # nearest positive root of a t² + 2 b t + c = 0
-                if cull and culled[q]:
-                    continue
+            for m in range(spheres_tested):  # nearest positive root of a t² + 2 b t + c = 0
+                q = tested[m]
                 x = spheres[q, 0] * dx + spheres[q, 1] * dy + spheres[q, 2] * dz
                 y = spheres[q, 4] * dx + spheres[q, 5] * dy + spheres[q, 6] * dz
                 z = spheres[q, 8] * dx + spheres[q, 9] * dy + spheres[q, 10] * dz

@@ -245,7 +245,7 @@ def generate_rays(
     if isinstance(camera, PerspectiveCamera):
         tan_half = math.tan(math.radians(camera.fov) / 2.0)
         directions = tan_half * (x * right + y * true_up) - backward
-        directions /= np.linalg.norm(directions, axis=-1, keepdims=True)
+        directions *= 1.0 / np.linalg.norm(directions, axis=-1, keepdims=True)  # as the frame path's kernel
         origins = np.broadcast_to(position, directions.shape).copy()
     elif isinstance(camera, OrthographicCamera):
         half = camera.height / 2.0

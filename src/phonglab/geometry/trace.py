@@ -242,13 +242,13 @@ class Tracer:
         """`trace_packets`' working arrays, for a ``band`` of camera rays (or `_NO_BAND`).
 
         A packet, its rays in float64, the spheres' view of their origin, their `_cones` from ``origin`` (the
-        camera's, for a perspective camera), a flag for each, and the image-plane coordinates of the band's
-        sample columns and rows.
+        camera's, for a perspective camera), the indices of the spheres a packet is tested against, and the
+        image-plane coordinates of the band's sample columns and rows.
         """
         width, _, n, _, rows = band
         spheres = len(self._analytic[1])
         return (*_embree.new_packet(), np.empty((_embree.PACKET, 6)), np.empty((spheres, 4)),
-                self._cones(origin), np.empty(spheres, bool), np.empty(width * n), np.empty(rows * n))
+                self._cones(origin), np.empty(spheres, np.int64), np.empty(width * n), np.empty(rows * n))
 
     def _cones(self, origin: np.ndarray | None) -> np.ndarray:
         """The cones of directions from ``origin`` that meet the spheres' bounds (`_bound`).
