@@ -343,22 +343,24 @@ class _BandTracer:
                      out.front_facing[:k], buffer)
 
 
-def _shade_band(scene: Scene, pairs: _MaterialPairs, band: _Band, with_terms: bool):
+def _shade_band(scene: Scene, pairs: _MaterialPairs, towards_viewer: tuple[float, ...], band: _Band,
+                with_terms: bool):
     """Return the model's radiance for the band's hit samples, and with ``with_terms`` the per-term buffers.
 
-    The radiance is clamped if the model clamps, the terms never; (None, None) where nothing is hit.
+    ``towards_viewer``: the unit direction opposite to the camera's view direction (shade()'s
+    ``view_direction``). The radiance is clamped if the model clamps, the terms never; (None, None) where
+    nothing is hit.
     """
     if not len(band.P):
         return None, None
-    camera = scene.camera
     result = shade(
         band.P,
         band.N,
         scene.lights,
         pairs.front,
         scene.render.model,
-        eye=camera.position,
-        view_direction=tuple(-c for c in camera.view_direction),
+        eye=scene.camera.position,
+        view_direction=towards_viewer,
         back_material=pairs.back,
         aovs=with_terms,
         material_ids=pairs.of_object[band.object_id],
@@ -441,13 +443,15 @@ class _BandShader:
         self.scene = scene
         self.layers = layers
         self._pairs = _MaterialPairs.of(scene)
+        self._towards_viewer = tuple(-float(c) for c in scene.camera.view_direction)  # once, not per band
         self._background = np.asarray(settings.background, dtype=np.float32)
         self._rgb = np.empty((height, width, 3), np.float32)
         self._kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
 
     def band(self, band: _Band) -> None:
         """Shade ``band`` into its rows of the picture (and of the AOV layers and kept samples)."""
-        radiance, terms = _shade_band(self.scene, self._pairs, band, bool(self.layers) or self._kept is not None)
+        radiance, terms = _shade_band(self.scene, self._pairs, self._towards_viewer, band,
+                                      bool(self.layers) or self._kept is not None)
         sample_mean(band.mask, radiance, self._rgb[band.rows])
         if terms is None:
             return

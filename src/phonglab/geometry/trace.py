@@ -159,6 +159,7 @@ class Tracer:
         )
         self._analytic = self._pack_analytic()
         self._triangles, self._scene = self._pack_triangles()
+        self._camera: tuple[Camera, tuple[np.ndarray, float, float, bool], np.ndarray] | None = None  # _camera_setup
 
     def _pack_analytic(self) -> tuple[np.ndarray, ...]:
         """The spheres' and infinite planes' arrays, as `trace_packets` reads them.
@@ -238,7 +239,7 @@ class Tracer:
             self._scene.close()
             self._scene = None
 
-    def _scratch(self, band: tuple[int, int, int, int, int], origin: np.ndarray | None = None) -> tuple:
+    def _scratch(self, band: tuple[int, int, int, int, int], cones: np.ndarray | None = None) -> tuple:
         """`trace_packets`' working arrays, for a ``band`` of camera rays (or `_NO_BAND`).
 
         A packet, its rays in float64, the spheres' view of their origin, their `_cones` from ``origin`` (the
@@ -248,7 +249,8 @@ class Tracer:
         width, _, n, _, rows = band
         spheres = len(self._analytic[1])
         return (*_embree.new_packet(), np.empty((_embree.PACKET, 6)), np.empty((spheres, 4)),
-                self._cones(origin), np.empty(spheres, np.int64), np.empty(width * n), np.empty(rows * n))
+                self._cones(None) if cones is None else cones, np.empty(spheres, np.int64), np.empty(width * n),
+                np.empty(rows * n))
 
     def _cones(self, origin: np.ndarray | None) -> np.ndarray:
         """The cones of directions from ``origin`` that meet the spheres' bounds (`_bound`).
@@ -326,6 +328,18 @@ class Tracer:
         return GBuffer(**{name: v.reshape(shape + (3,)) for name, v in (("P", P), ("N", N), ("Ng", Ng), ("V", V))},
                        **{name: v.reshape(shape) for name, v in per_ray.items()})
 
+    def _camera_setup(self, camera: Camera) -> tuple[tuple[np.ndarray, float, float, bool], np.ndarray]:
+        """`ray_frame` of ``camera`` and the spheres' `_cones` from its position, made once for a frame's bands.
+
+        Kept for the last camera asked about (cameras are frozen: the same object, the same values).
+        """
+        kept = self._camera
+        if kept is None or kept[0] is not camera:
+            frame = ray_frame(camera)
+            origin = frame[0][:3, 3] if frame[3] else None  # a perspective camera's rays share its position
+            kept = self._camera = (camera, frame, self._cones(origin))
+        return kept[1], kept[2]
+
     def trace_band(self, camera: Camera, width: int, height: int, samples: int, top: int, rows: int,
                    out: BandHits) -> int:
         """Trace the primary rays of rows ``top … top + rows − 1`` into ``out``: the frame path.
@@ -348,9 +362,8 @@ class Tracer:
             k, the number of hit rays: the rows of ``out.P`` … written.
         """
         band = (width, height, samples, top, rows)
-        frame = ray_frame(camera)
-        origin = frame[0][:3, 3] if frame[3] else None  # a perspective camera's rays share its position
-        return trace_packets(frame, band, None, None, self._handle, self._scratch(band, origin), self._triangles,
+        frame, cones = self._camera_setup(camera)
+        return trace_packets(frame, band, None, None, self._handle, self._scratch(band, cones), self._triangles,
                       self._analytic, out.mask, out.alpha, out.P, out.N, out.object_id, out.front_facing, None, None,
                       None)
 
