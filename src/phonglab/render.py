@@ -363,7 +363,7 @@ def _shade_band(scene: Scene, pairs: _MaterialPairs, towards_viewer: tuple[float
         view_direction=towards_viewer,
         back_material=pairs.back,
         aovs=with_terms,
-        material_ids=pairs.of_object[band.object_id],
+        material_ids=pairs.of_object.take(band.object_id),  # take: half the time of indexing
         front_facing=band.front_facing,
         weights=pairs.weights,
     )

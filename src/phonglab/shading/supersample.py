@@ -17,15 +17,15 @@ __all__ = ["sample_mean"]
 
 
 @numba.njit(nogil=True, cache=True)
-def _sample_mean(mask: np.ndarray, radiance: np.ndarray, starts: np.ndarray, out: np.ndarray, first: int,
+def _sample_mean(mask: np.ndarray, radiance: np.ndarray, start: int, out: np.ndarray, first: int,
                  last: int) -> None:  # pragma: no cover (numba)
     """Write ``out[r, x]``, the mean of row ``r``'s samples at column ``x``, for rows [first, last).
 
-    Row r's hits start at ``starts[r]``.
+    Row ``first``'s hits start at ``radiance[start]`` (the later rows' follow in order).
     """
     _, width, count = mask.shape
+    j = start
     for r in range(first, last):
-        j = starts[r]
         for x in range(width):
             red = green = blue = np.float32(0.0)
             for s in range(count):
@@ -54,7 +54,10 @@ def sample_mean(mask: np.ndarray, radiance: np.ndarray | None, out: np.ndarray) 
     if radiance is None:
         out[...] = 0.0
         return
-    per_row = np.count_nonzero(mask.reshape(len(mask), -1), axis=1)
-    starts = np.concatenate(([0], np.cumsum(per_row)[:-1])).astype(np.int64)
     hits = np.ascontiguousarray(radiance, dtype=np.float32)
-    map_ranges(lambda first, last: _sample_mean(mask, hits, starts, out, first, last), len(mask))
+    if numba.get_num_threads() == 1:  # one range of rows (as map_ranges would run it), its hits from 0
+        _sample_mean(mask, hits, 0, out, 0, len(mask))
+        return
+    per_row = np.count_nonzero(mask.reshape(len(mask), -1), axis=1)
+    starts = np.concatenate(([0], np.cumsum(per_row)[:-1]))  # where each row's hits start
+    map_ranges(lambda first, last: _sample_mean(mask, hits, int(starts[first]), out, first, last), len(mask))
