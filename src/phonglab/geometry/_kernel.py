@@ -91,6 +91,11 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
     spheres_tested = sphere_object.shape[0]  # a packet's rays are tested against spheres tested[:spheres_tested]
     for q in range(spheres_tested):
         tested[q] = q
+    if cull:  # the one origin (frame[:, 3] + 0 × plane), stored once: Embree leaves a packet's origins as they are
+        for i in range(_PACKET):
+            rays[i, 0] = floats[_ORG_X + i] = frame[0, 3]
+            rays[i, 1] = floats[_ORG_Y + i] = frame[1, 3]
+            rays[i, 2] = floats[_ORG_Z + i] = frame[2, 3]
     for start in range(0, count, _PACKET):
         size = _PACKET if count - start > _PACKET else count - start
         ax = ay = az = 0.0  # the packet's mean direction
@@ -129,9 +134,10 @@ def trace_packets(camera, band, origins, directions, scene, scratch, triangles, 
                 dx = directions[start + i, 0]
                 dy = directions[start + i, 1]
                 dz = directions[start + i, 2]
-            rays[i, 0] = floats[_ORG_X + i] = ox
-            rays[i, 1] = floats[_ORG_Y + i] = oy
-            rays[i, 2] = floats[_ORG_Z + i] = oz
+            if not cull:
+                rays[i, 0] = floats[_ORG_X + i] = ox
+                rays[i, 1] = floats[_ORG_Y + i] = oy
+                rays[i, 2] = floats[_ORG_Z + i] = oz
             rays[i, 3] = floats[_DIR_X + i] = dx
             rays[i, 4] = floats[_DIR_Y + i] = dy
             rays[i, 5] = floats[_DIR_Z + i] = dz
