@@ -10,6 +10,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
+from helpers.calls import record_calls
 from phonglab.io.exr import read_exr
 from phonglab.output import OutputEncoder, encode_outputs, write_outputs
 from phonglab.render import render
@@ -196,19 +197,11 @@ class TestOutputEncoder:
     where nothing but provenance strings of the same length differ."""
 
     @staticmethod
-    def compressions(monkeypatch) -> list[int]:
+    def compressions(monkeypatch) -> list:
         """One entry per EXR that phonglab.output compresses from now on."""
         import phonglab.output
 
-        calls: list[int] = []
-        real = phonglab.output.write_exr
-
-        def counting(*args, **kwargs):
-            calls.append(1)
-            return real(*args, **kwargs)
-
-        monkeypatch.setattr(phonglab.output, "write_exr", counting)
-        return calls
+        return record_calls(monkeypatch, phonglab.output, "write_exr")
 
     @pytest.mark.parametrize("output, compressed", [({}, 1), ({"aovs": "parts"}, 1), ({"exr": {"half": True}}, 3)],
                              ids=["float", "two parts", "half"])

@@ -11,6 +11,7 @@ import phonglab
 import phonglab.batch
 import phonglab.errors
 from helpers.batch_sweep import NAMES, OVERFLOW, SWEEP, TINY, job_records, manifest, outputs
+from helpers.calls import record_calls
 from phonglab.batch import BatchResult, load_jobs, run
 from phonglab.cli.exit_codes import ExitCode
 from phonglab.io.exr import read_exr
@@ -110,19 +111,11 @@ DISPLAY_SWEEP = {
 """Four jobs that differ only in their PNG: one render."""
 
 
-def _count_renders(monkeypatch) -> list[int]:
+def _count_renders(monkeypatch) -> list:
     """Count the renders: calls of phonglab.render.shade_scene (the batch imports it when a job runs)."""
     import phonglab.render
 
-    calls: list[int] = []
-    real = phonglab.render.shade_scene
-
-    def counting(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(phonglab.render, "shade_scene", counting)
-    return calls
+    return record_calls(monkeypatch, phonglab.render, "shade_scene")
 
 
 def test_jobs_differing_only_in_output_settings_render_once(tmp_path, monkeypatch):
