@@ -29,6 +29,7 @@ from ._memory import available_memory
 from .display.composite import over
 from .errors import SceneError
 from .geometry._kernel import trace_packets
+from .geometry.camera import Camera
 from .geometry.trace import BandHits, GBuffer, Tracer
 from .model.lights import AmbientLight
 from .scene.load import Scene
@@ -347,9 +348,8 @@ def _shade_band(scene: Scene, pairs: _MaterialPairs, towards_viewer: tuple[float
                 with_terms: bool):
     """Return the model's radiance for the band's hit samples, and with ``with_terms`` the per-term buffers.
 
-    ``towards_viewer``: the unit direction opposite to the camera's view direction (shade()'s
-    ``view_direction``). The radiance is clamped if the model clamps, the terms never; (None, None) where
-    nothing is hit.
+    ``towards_viewer``: `_towards_viewer` of the camera. The radiance is clamped if the model clamps, the terms
+    never; (None, None) where nothing is hit.
     """
     if not len(band.P):
         return None, None
@@ -443,7 +443,7 @@ class _BandShader:
         self.scene = scene
         self.layers = layers
         self._pairs = _MaterialPairs.of(scene)
-        self._towards_viewer = tuple(-float(c) for c in scene.camera.view_direction)  # once, not per band
+        self._towards_viewer = _towards_viewer(scene.camera)  # once, not per band
         self._background = np.asarray(settings.background, dtype=np.float32)
         self._rgb = np.empty((height, width, 3), np.float32)
         self._kept = np.empty((height, width, n * n, 3), np.float32) if keep_samples else None
@@ -545,6 +545,12 @@ def _load_shading(scene: Scene, with_terms: bool) -> None:
     _shade_nothing(scene, with_terms)
 
 
+def _towards_viewer(camera: Camera) -> tuple[float, float, float]:
+    """The unit direction opposite to ``camera``'s view direction: shade()'s ``view_direction``."""
+    x, y, z = (-float(c) for c in camera.view_direction)
+    return x, y, z
+
+
 def _shade_nothing(scene: Scene, with_terms: bool) -> None:
     """Call the shading variant for ``scene``'s lights and light model on no samples.
 
@@ -554,7 +560,7 @@ def _shade_nothing(scene: Scene, with_terms: bool) -> None:
     camera = scene.camera
     nothing = np.empty((0, 3), np.float32)
     shade(nothing, nothing, scene.lights, [m for _, m in scene.materials], scene.render.model, eye=camera.position,
-          view_direction=tuple(-c for c in camera.view_direction), aovs=with_terms,
+          view_direction=_towards_viewer(camera), aovs=with_terms,
           material_ids=np.empty(0, np.int32), front_facing=np.empty(0, bool))
 
 

@@ -298,7 +298,7 @@ class Tracer:
         top, rows
             The band: its first row and its number of rows.
         """
-        return self._gbuffer(ray_frame(camera), (width, height, samples, top, rows), None, None,
+        return self._gbuffer(self._camera_setup(camera)[0], (width, height, samples, top, rows), None, None,
                              (rows, width, samples * samples))
 
     def _gbuffer(self, camera, band, origins: np.ndarray | None, directions: np.ndarray | None,
